@@ -1,0 +1,245 @@
+"""The controller node: a thin ROS 2 adapter over the law registry and ``ControllerRuntime``.
+
+Subscribes ``gap`` and ``coil_current``; for every sample whose gap and current have
+both arrived it runs the active law's discrete form once and publishes
+``coil_command`` (same ``sample_index``) and ``controller_status``.
+
+Parameters: ``controller`` chooses the law at runtime (``ros2 param set
+/maglev_controller controller lqr``); every law setting is a parameter
+``<law>.<setting>`` with a descriptor (description, unit, range). A change is
+validated in the on-set callback (known law, finite, in range, nominal loop stable
+at the node's rate) and applied in the post-set callback, between two samples and
+bumplessly; a rejected change leaves the running law exactly as it was.
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+
+import numpy as np
+import rclpy
+from maglev_interfaces.msg import CoilCommand, CoilCurrent, ControllerStatus, GapMeasurement
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from maglev_control import ControllerRejected, ControllerRuntime, get_law, list_laws, validate_controller
+from maglev_control.controller import LinearController
+from maglev_control.errors import MaglevControlError
+from maglev_control.settings import SettingSpec
+from maglev_plant.errors import MaglevPlantError
+from maglev_plant.linear import LinearModel
+from maglev_plant.models import load_model
+from maglev_plant.plant_node import DATA_QOS
+from maglev_plant.ros_spin import run_nodes
+
+MODE_OF = {"current": CoilCommand.MODE_CURRENT, "voltage": CoilCommand.MODE_VOLTAGE}
+STRUCTURAL = ("model", "params", "rate_hz")
+
+
+@dataclass(frozen=True)
+class _Candidate:
+    """A validated law, ready to be switched in by the post-set callback."""
+
+    law: str
+    setpoint_gap_m: float
+    controller: LinearController
+
+
+def _descriptor(spec: SettingSpec) -> ParameterDescriptor:
+    unit = f" [{spec.unit}]" if spec.unit else ""
+    choices = f" (one of: {', '.join(spec.choices)})" if spec.choices else ""
+    d = ParameterDescriptor(description=f"{spec.description}{unit}{choices}")
+    if isinstance(spec.default, bool) or isinstance(spec.default, str):
+        return d
+    lo = -sys.float_info.max if spec.min is None else spec.min
+    hi = sys.float_info.max if spec.max is None else spec.max
+    if isinstance(spec.default, int):
+        d.integer_range = [IntegerRange(from_value=int(max(lo, -(2**62))), to_value=int(min(hi, 2**62)), step=0)]
+    else:
+        d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
+    return d
+
+
+class ControllerNode(Node):
+    """ROS adapter: measurement topics in, the active law's command out."""
+
+    def __init__(self, *, node_name: str = "maglev_controller", **kwargs: object) -> None:
+        super().__init__(node_name, **kwargs)
+        ro = ParameterDescriptor
+        model_name = self.declare_parameter(
+            "model", "ball_inoue", ro(description="Plant model the laws are designed for", read_only=True)).value
+        params = self.declare_parameter(
+            "params", "", ro(description="Parameter set name or YAML path ('' = default)", read_only=True)).value
+        self.rate_hz = self.declare_parameter(
+            "rate_hz", 1000.0, ro(description="Sample rate in Hz (must equal the plant's)", read_only=True,
+                                  floating_point_range=[FloatingPointRange(from_value=1.0, to_value=1e6)])).value
+        self.dt_s = 1.0 / self.rate_hz
+        self.model = load_model(model_name, params or None)
+        self._nominal_gap_m = float(self.model.equilibrium()[0][0])
+        self._linear_cache: dict[float, LinearModel] = {}
+
+        # One parameter per setting of every registered law: "<law>.<setting>".
+        nominal = self._linear(self._nominal_gap_m)
+        self._settings_of: dict[str, list[str]] = {}
+        for law in list_laws():
+            names = []
+            for spec in get_law(law).describe_settings(nominal):
+                pname = f"{law}.{spec.name}"
+                self.declare_parameter(pname, spec.default, _descriptor(spec))
+                names.append(spec.name)
+            self._settings_of[law] = names
+        self.declare_parameter(
+            "setpoint_gap_m", self._nominal_gap_m,
+            ro(description="Gap set point in m; the law is re-designed at this operating point",
+               floating_point_range=[FloatingPointRange(from_value=1e-5, to_value=1.0)]))
+        initial = self.declare_parameter(
+            "controller", "pd", ro(description=f"Active control law, one of: {', '.join(list_laws())}")).value
+        self.command_mode = MODE_OF[self.model.command_mode]
+
+        try:  # the initial law must be valid too: refuse to start otherwise
+            cand = self._build(initial, self._values_now(), self.get_parameter("setpoint_gap_m").value)
+        except ControllerRejected as exc:
+            raise ControllerRejected(f"initial controller {initial!r}: {exc.reason}") from None
+        self.runtime = ControllerRuntime(cand.controller)
+        self.active = cand
+        self._pending: _Candidate | None = None
+        self.log_lines: list[str] = []
+        self.add_on_set_parameters_callback(self._on_set)
+        self.add_post_set_parameters_callback(self._post_set)
+
+        self._gap: GapMeasurement | None = None
+        self._current: CoilCurrent | None = None
+        self._last_index = -1
+        self._last_command: np.ndarray | None = None
+        self._last_out: tuple[CoilCommand, ControllerStatus] | None = None
+        self.pub_command = self.create_publisher(CoilCommand, "coil_command", DATA_QOS)
+        self.pub_status = self.create_publisher(ControllerStatus, "controller_status", DATA_QOS)
+        self.create_subscription(GapMeasurement, "gap", self._on_gap, DATA_QOS)
+        self.create_subscription(CoilCurrent, "coil_current", self._on_current, DATA_QOS)
+        self.get_logger().info(f"law {initial!r} on {model_name} at {self.rate_hz:g} Hz")
+
+    # -- law construction ----------------------------------------------------------------
+    def _linear(self, gap_m: float) -> LinearModel:
+        if gap_m not in self._linear_cache:
+            self._linear_cache[gap_m] = self.model.linearize(gap_m)
+        return self._linear_cache[gap_m]
+
+    def _values_now(self) -> dict[str, object]:
+        names = self.list_parameters([], 0).names
+        return {p.name: p.value for p in self.get_parameters(names)}
+
+    def _build(self, law: str, values: dict[str, object], setpoint_gap_m: float) -> _Candidate:
+        """Design ``law`` with the settings in ``values``; ControllerRejected says why not."""
+        try:
+            impl = get_law(law)
+            plant = self._linear(float(setpoint_gap_m))
+            settings = impl.make_settings(plant, {s: values[f"{law}.{s}"] for s in self._settings_of[law]})
+            controller = impl.design(plant, self.dt_s, settings)
+            validate_controller(plant, controller)
+        except ControllerRejected:
+            raise
+        except (MaglevControlError, MaglevPlantError, KeyError, ValueError) as exc:
+            raise ControllerRejected(str(exc)) from None
+        return _Candidate(law, float(setpoint_gap_m), controller)
+
+    # -- parameter callbacks: validate on-set, apply post-set ---------------------------------
+    def _on_set(self, params: list[Parameter]) -> SetParametersResult:
+        values = self._values_now()
+        changed = {p.name for p in params}
+        for p in params:
+            if p.name in STRUCTURAL:
+                return SetParametersResult(successful=False, reason=f"{p.name} is fixed at start-up")
+            if p.type_ == Parameter.Type.DOUBLE and not np.isfinite(p.value):
+                return SetParametersResult(successful=False, reason=f"{p.name} must be finite, got {p.value}")
+            values[p.name] = p.value
+        law = values["controller"]
+        if law not in list_laws():
+            return SetParametersResult(
+                successful=False, reason=f"unknown controller {law!r}; known: {', '.join(list_laws())}")
+        touched = {n.split(".", 1)[0] for n in changed if "." in n}
+        try:
+            candidate = self._build(law, values, values["setpoint_gap_m"])
+            for other in touched - {law}:  # settings of an inactive law must be valid when it is chosen
+                self._build(other, values, values["setpoint_gap_m"])
+        except ControllerRejected as exc:
+            return SetParametersResult(successful=False, reason=exc.reason)
+        relevant = {"controller", "setpoint_gap_m"} | {f"{law}.{s}" for s in self._settings_of[law]}
+        self._pending = candidate if changed & relevant else None
+        return SetParametersResult(successful=True)
+
+    def _post_set(self, params: list[Parameter]) -> None:
+        cand, self._pending = self._pending, None
+        if cand is None:
+            return
+        y = self._last_measurement()
+        if y is None or self._last_command is None:  # nothing measured yet: start the law at rest
+            self.runtime = ControllerRuntime(cand.controller)
+        else:
+            self.runtime.switch_to(cand.controller, y, self._last_command)
+        line = (f"sample {self._last_index + 1}: law {self.active.law!r} -> {cand.law!r} "
+                f"at set point {cand.setpoint_gap_m * 1e3:.3f} mm")
+        self.active = cand
+        self.log_lines.append(line)
+        self.get_logger().info(line)
+
+    # -- measurements --------------------------------------------------------------------
+    def _last_measurement(self) -> np.ndarray | None:
+        if self._gap is None or self._current is None:
+            return None
+        return np.concatenate([np.asarray(self._gap.gap_m), np.asarray(self._current.current_a)])
+
+    def _on_gap(self, msg: GapMeasurement) -> None:
+        self._gap = msg
+        self._maybe_step()
+
+    def _on_current(self, msg: CoilCurrent) -> None:
+        self._current = msg
+        self._maybe_step()
+
+    def _maybe_step(self) -> None:
+        gap, cur = self._gap, self._current
+        if gap is None or cur is None or gap.sample_index != cur.sample_index:
+            return
+        k = gap.sample_index
+        if k == self._last_index and self._last_out is not None:
+            cmd, status = self._last_out  # lock-step re-send: answer again, do not step again
+            self.pub_command.publish(cmd)
+            return
+        if k < self._last_index:
+            return
+        y = np.concatenate([np.asarray(gap.gap_m), np.asarray(cur.current_a)])
+        command, saturated = self.runtime.step(y)
+        self._last_command = command
+        out = CoilCommand()
+        out.header = gap.header
+        out.sample_index = k
+        out.mode = self.command_mode
+        out.value = command.tolist()
+        status = ControllerStatus()
+        status.header = gap.header
+        status.sample_index = k
+        status.law = self.active.law
+        status.saturated = np.asarray(saturated, dtype=bool).tolist()
+        status.command = out.value
+        status.gap_error_m = (self.active.controller.y_ref[: len(gap.gap_m)] - np.asarray(gap.gap_m)).tolist()
+        status.error = "" if all(gap.in_range) else "gap outside the sensor range"
+        self._last_index, self._last_out = k, (out, status)
+        self.pub_command.publish(out)
+        self.pub_status.publish(status)
+
+
+def main(args: list[str] | None = None) -> None:
+    """Entry point of ``ros2 run maglev_control controller``."""
+    rclpy.init(args=args)
+    try:
+        node = ControllerNode()
+    except (MaglevControlError, MaglevPlantError, ValueError) as exc:
+        rclpy.try_shutdown()
+        raise SystemExit(f"maglev_controller: {exc}") from None
+    run_nodes([node])
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,1 @@
+"""The ``maglev`` command-line tool: one module per command group, typed handlers."""

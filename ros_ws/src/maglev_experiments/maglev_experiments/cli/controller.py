@@ -1,0 +1,119 @@
+"""``maglev controller set|get`` and ``maglev param set|get|list``: parameters of a running node.
+
+These go through the node's ``/<node>/set_parameters`` service from this process,
+exactly as ``ros2 param set`` does (ros2cli is not available from PyPI).
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+import yaml
+
+from maglev_experiments.cli.common import CliError, emit
+from maglev_experiments.param_client import ParamClient
+
+
+def parse_value(text: str) -> Any:
+    """A parameter value the way ``ros2 param set`` reads it (YAML: 1 -> int, 1.0 -> float, lqr -> str)."""
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
+
+
+def set_params(node: str, values: dict[str, Any], timeout_s: float) -> dict[str, Any]:
+    with ParamClient(node, timeout_s=timeout_s) as client:
+        results = client.set(values)
+    return {"node": node, "results": [{"name": n, "successful": ok, "reason": why} for n, ok, why in results]}
+
+
+def get_params(node: str, names: list[str], timeout_s: float) -> dict[str, Any]:
+    with ParamClient(node, timeout_s=timeout_s) as client:
+        return {"node": node, "values": client.get(names)}
+
+
+def list_params(node: str, timeout_s: float) -> dict[str, Any]:
+    with ParamClient(node, timeout_s=timeout_s) as client:
+        return {"node": node, "names": client.list()}
+
+
+def _text_set(r: dict[str, Any]) -> str:
+    return "\n".join(f"{x['name']}: " + ("set" if x["successful"] else f"REJECTED: {x['reason']}")
+                     for x in r["results"])
+
+
+def _set_exit(result: dict[str, Any]) -> int:
+    return 0 if all(x["successful"] for x in result["results"]) else 1
+
+
+def _handle_controller_set(args: argparse.Namespace) -> int:
+    result = set_params(args.node, {"controller": args.name}, args.timeout)
+    emit(result, args.json, _text_set)
+    return _set_exit(result)
+
+
+def _handle_controller_get(args: argparse.Namespace) -> int:
+    result = get_params(args.node, ["controller"], args.timeout)
+    emit(result, args.json, lambda r: str(r["values"]["controller"]))
+    return 0
+
+
+def _handle_param_set(args: argparse.Namespace) -> int:
+    result = set_params(args.node, {args.name: parse_value(args.value)}, args.timeout)
+    emit(result, args.json, _text_set)
+    return _set_exit(result)
+
+
+def _handle_param_get(args: argparse.Namespace) -> int:
+    result = get_params(args.node, [args.name], args.timeout)
+    emit(result, args.json, lambda r: "\n".join(f"{k}: {v}" for k, v in r["values"].items()))
+    return 0
+
+
+def _handle_param_list(args: argparse.Namespace) -> int:
+    result = list_params(args.node, args.timeout)
+    emit(result, args.json, lambda r: "\n".join(r["names"]))
+    return 0
+
+
+def _common(p: argparse.ArgumentParser, node_default: str | None) -> None:
+    if node_default is None:
+        p.add_argument("node", help="fully qualified node name, e.g. /maglev_controller")
+    else:
+        p.add_argument("--node", default=node_default, help=f"controller node (default {node_default})")
+    p.add_argument("--timeout", type=float, default=5.0, help="seconds to wait for the node's service")
+    p.add_argument("--json", action="store_true", help="print JSON for scripts")
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    c = subparsers.add_parser("controller", help="switch or query the law of a running controller node",
+                              description="Switch the running controller's law through its 'controller' "
+                              "parameter (what 'ros2 param set /maglev_controller controller NAME' does).")
+    csub = c.add_subparsers(dest="action", metavar="ACTION", required=True)
+    s = csub.add_parser("set", help="switch the law (exit 1 with the reason if the node rejects it)")
+    s.add_argument("name", help="law name: pd, lqr, hinf, mu, ...")
+    _common(s, "/maglev_controller")
+    s.set_defaults(handler=_handle_controller_set)
+    g = csub.add_parser("get", help="print the active law")
+    _common(g, "/maglev_controller")
+    g.set_defaults(handler=_handle_controller_get)
+
+    p = subparsers.add_parser("param", help="set, get or list parameters of any running node (like ros2 param)")
+    psub = p.add_subparsers(dest="action", metavar="ACTION", required=True)
+    ps = psub.add_parser("set", help="set one parameter (value parsed as YAML, like ros2 param set)")
+    _common(ps, None)
+    ps.add_argument("name")
+    ps.add_argument("value")
+    ps.set_defaults(handler=_handle_param_set)
+    pg = psub.add_parser("get", help="print one parameter")
+    _common(pg, None)
+    pg.add_argument("name")
+    pg.set_defaults(handler=_handle_param_get)
+    pl = psub.add_parser("list", help="list a node's parameter names")
+    _common(pl, None)
+    pl.set_defaults(handler=_handle_param_list)
+
+
+__all__ = ["CliError", "add_parser", "get_params", "parse_value", "set_params"]

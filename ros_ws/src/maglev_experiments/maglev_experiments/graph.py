@@ -1,0 +1,161 @@
+"""Bring up the rig's node graph in this process (plant + controller [+ forcing, recorder]).
+
+``run_graph`` is what ``maglev up`` (in-process) and ``maglev demo`` call and what the
+tests use: it builds the nodes on one private rclpy context with an EventsExecutor,
+spins in lock-step until the plant has simulated ``duration_s``, applies scheduled
+controller switches through the controller node's ``controller`` parameter (exactly
+what ``ros2 param set`` does, minus the service hop) and reports the gap trace.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import rclpy
+from maglev_interfaces.msg import GapMeasurement
+from rclpy.context import Context
+from rclpy.parameter import Parameter
+
+from maglev_control.controller_node import ControllerNode
+from maglev_plant.errors import ParameterError
+from maglev_plant.plant_node import DATA_QOS, PlantNode
+from maglev_plant.ros_spin import make_executor, spin_until
+
+
+@dataclass(frozen=True)
+class GraphOptions:
+    """What to bring up. Units: Hz, s, m."""
+
+    model: str = "ball_inoue"
+    params: str = ""
+    controller: str = "pd"
+    rate_hz: float = 1000.0
+    mode: str = "lockstep"
+    duration_s: float = 1.0
+    initial_gap_offset_m: float = 0.0
+    controller_settings: dict[str, float] = field(default_factory=dict)
+    publish_state: bool = True
+    record_gaps: bool = True
+
+    def __post_init__(self) -> None:
+        if self.mode not in ("lockstep", "realtime"):
+            raise ParameterError("mode", f"must be 'lockstep' or 'realtime', not {self.mode!r}")
+        if not (np.isfinite(self.duration_s) and self.duration_s > 0):
+            raise ParameterError("duration_s", "must be a positive finite number of seconds")
+        if not (np.isfinite(self.rate_hz) and self.rate_hz > 0):
+            raise ParameterError("rate_hz", "must be a positive finite number of samples per second")
+
+
+@dataclass(frozen=True)
+class Switch:
+    """Set the controller parameter to ``law`` once the plant has reached ``at_time_s``."""
+
+    at_time_s: float
+    law: str
+
+
+@dataclass
+class GraphRun:
+    """What happened: the measured gap per sample, switches applied, wall time."""
+
+    sample_index: np.ndarray
+    gap_m: np.ndarray
+    switches: list[tuple[int, str, bool, str]]
+    wall_s: float
+    samples: int
+    faulted: bool
+    events: list[str]
+
+    @property
+    def steps_per_s(self) -> float:
+        return self.samples / self.wall_s if self.wall_s > 0 else float("nan")
+
+
+class _GapTrace:
+    """Records gap samples from the topic (what any subscriber sees)."""
+
+    def __init__(self, node: rclpy.node.Node) -> None:
+        self.index: list[int] = []
+        self.gap: list[float] = []
+        node.create_subscription(GapMeasurement, "gap", self._on_gap, DATA_QOS)
+
+    def _on_gap(self, msg: GapMeasurement) -> None:
+        if self.index and msg.sample_index <= self.index[-1]:
+            return  # a lock-step re-send of the same sample
+        self.index.append(msg.sample_index)
+        self.gap.append(msg.gap_m[0])
+
+
+def run_graph(
+    options: GraphOptions,
+    *,
+    switches: Sequence[Switch] = (),
+    extra_nodes: Callable[[Context], Sequence[rclpy.node.Node]] | None = None,
+    domain_id: int | None = None,
+    on_progress: Callable[[float, float], None] | None = None,
+) -> GraphRun:
+    """Run plant + controller in lock-step (or real time) for ``options.duration_s`` of plant time."""
+    context = Context()
+    rclpy.init(context=context, domain_id=domain_id)
+    try:
+        plant = PlantNode(
+            context=context,
+            parameter_overrides=[
+                Parameter("model", value=options.model),
+                Parameter("params", value=options.params),
+                Parameter("rate_hz", value=float(options.rate_hz)),
+                Parameter("mode", value=options.mode),
+                Parameter("duration_s", value=float(options.duration_s)),
+                Parameter("initial_gap_offset_m", value=float(options.initial_gap_offset_m)),
+                Parameter("publish_state", value=options.publish_state),
+                Parameter("wait_for_force", value=extra_nodes is not None),
+            ],
+        )
+        controller = ControllerNode(
+            context=context,
+            parameter_overrides=[
+                Parameter("model", value=options.model),
+                Parameter("params", value=options.params),
+                Parameter("rate_hz", value=float(options.rate_hz)),
+                Parameter("controller", value=options.controller),
+                *[Parameter(k, value=float(v)) for k, v in options.controller_settings.items()],
+            ],
+        )
+        nodes: list[rclpy.node.Node] = [plant, controller]
+        trace = _GapTrace(controller) if options.record_gaps else None
+        if extra_nodes is not None:
+            nodes.extend(extra_nodes(context))
+        executor = make_executor(context)
+        for node in nodes:
+            executor.add_node(node)
+        pending = sorted(switches, key=lambda s: s.at_time_s)
+        applied: list[tuple[int, str, bool, str]] = []
+        events: list[str] = []
+        dt = plant.sim.dt_s
+
+        def between_callbacks() -> None:
+            while pending and plant.sim.index * dt >= pending[0].at_time_s:
+                sw = pending.pop(0)
+                result = controller.set_parameters([Parameter("controller", value=sw.law)])[0]
+                applied.append((plant.sim.index, sw.law, result.successful, result.reason))
+            if on_progress is not None:
+                on_progress(plant.sim.index * dt, options.duration_s)
+
+        started = time.perf_counter()
+        spin_until(executor, lambda: plant.finished, timeout_s=None, on_idle=between_callbacks)
+        # Drain the last messages so every published sample reaches the trace.
+        end = time.perf_counter()
+        spin_until(executor, lambda: trace is None or (trace.index and trace.index[-1] == plant.sim.index),
+                   timeout_s=2.0)
+        events = [str(e) for e in controller.log_lines]
+        executor.shutdown()
+        for node in nodes:
+            node.destroy_node()
+        idx = np.asarray(trace.index if trace else [], dtype=np.int64)
+        gap = np.asarray(trace.gap if trace else [], dtype=float)
+        return GraphRun(idx, gap, applied, end - started, plant.sim.index, plant.faulted, events)
+    finally:
+        context.try_shutdown()

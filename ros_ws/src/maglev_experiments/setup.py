@@ -1,0 +1,21 @@
+from setuptools import find_packages, setup
+
+PACKAGE = "maglev_experiments"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    package_data={PACKAGE: ["params/*.yaml", "data/*"]},
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
+        ("share/" + PACKAGE, ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="maglev toolkit developers",
+    maintainer_email="maglev@example.org",
+    description="Experiment protocols (harmonic, sweep, impulse, step), the experiment and recorder nodes, bag analysis, periodic-orbit analysis and the maglev command-line tool.",
+    license="Apache-2.0",
+    entry_points={"console_scripts": ["experiment = maglev_experiments.experiment_node:main", "maglev = maglev_experiments.cli.main:main"]},
+)

@@ -1,0 +1,116 @@
+"""Sample-by-sample plant simulation: the core the plant node wraps.
+
+``PlantSimulator`` owns the truth state and the sample counter. ``sample()`` says what
+the sensors see at the current sample; ``advance()`` holds a command (and a force)
+over one sample period and integrates the model with its own accurate integrator.
+The node, the ROS-free runner and the tests all call these two methods, so a ROS
+graph in lock-step and a plain loop execute the same arithmetic.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from maglev_plant.errors import ModelDimensionError, ParameterError
+from maglev_plant.models import PlantModel
+from maglev_plant.models.base import PlantEvent as PlantEventKind
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Sample:
+    """What the plant shows at one sample instant ``time_s = index * dt_s``."""
+
+    index: int
+    time_s: float
+    gap_measured_m: FloatArray
+    in_range: NDArray[np.bool_]
+    current_a: FloatArray
+    state: FloatArray
+
+
+@dataclass(frozen=True)
+class AdvanceResult:
+    """Outcome of one held-input sample period."""
+
+    applied_command: FloatArray
+    saturated: NDArray[np.bool_]
+    event: PlantEventKind
+    detail: str
+
+
+class PlantSimulator:
+    """Holds a model's truth state between samples.
+
+    Parameters
+    ----------
+    model : PlantModel
+        The nonlinear model (its ``step`` integrates one held-input period).
+    rate_hz : float
+        Sample rate; the held-input period is ``1 / rate_hz`` seconds.
+    initial_gap_offset_m : float
+        Initial gap minus the equilibrium gap (the rest of the state is the equilibrium).
+    """
+
+    def __init__(self, model: PlantModel, rate_hz: float, initial_gap_offset_m: float = 0.0) -> None:
+        if not np.isfinite(rate_hz) or rate_hz <= 0.0:
+            raise ParameterError("rate_hz", f"must be a positive finite number of samples per second, got {rate_hz}")
+        if not np.isfinite(initial_gap_offset_m):
+            raise ParameterError("initial_gap_offset_m", "must be finite")
+        self.model = model
+        self.rate_hz = float(rate_hz)
+        self.dt_s = 1.0 / self.rate_hz
+        x_eq, command_eq = model.equilibrium()
+        self.command_eq = np.asarray(command_eq, dtype=float)
+        self._x0 = np.array(x_eq, dtype=float)
+        self._x0[: model.n_channels] += initial_gap_offset_m
+        self.reset()
+
+    @property
+    def n_commands(self) -> int:
+        return int(self.command_eq.shape[0])
+
+    def reset(self) -> None:
+        """Back to the initial state at sample 0."""
+        self.x = self._x0.copy()
+        self.index = 0
+
+    def sample(self) -> Sample:
+        """Sensor view of the current state (no state change)."""
+        gaps, in_range = self.model.sense(self.x)
+        return Sample(
+            index=self.index,
+            time_s=self.index * self.dt_s,
+            gap_measured_m=np.asarray(gaps, dtype=float),
+            in_range=np.asarray(in_range, dtype=bool),
+            current_a=np.asarray(self.model.currents_a(self.x), dtype=float),
+            state=self.x.copy(),
+        )
+
+    def advance(
+        self, command: FloatArray, force_n: float = 0.0, actuator_offset: FloatArray | None = None
+    ) -> AdvanceResult:
+        """Hold ``command`` (plus ``actuator_offset``) and ``force_n`` for one period.
+
+        Non-finite inputs are refused (the state does not change), so nothing a
+        publisher sends can put a NaN into the plant.
+        """
+        command = np.asarray(command, dtype=float).reshape(-1)
+        if command.shape != (self.n_commands,):
+            raise ModelDimensionError(f"command has {command.shape[0]} entries, the model takes {self.n_commands}")
+        if not (np.all(np.isfinite(command)) and np.isfinite(force_n)):
+            raise ModelDimensionError("command and force_n must be finite")
+        offset = None
+        if actuator_offset is not None and np.size(actuator_offset):
+            offset = np.asarray(actuator_offset, dtype=float).reshape(-1)
+            if offset.shape != command.shape or not np.all(np.isfinite(offset)):
+                raise ModelDimensionError("actuator_offset must be finite with one entry per command")
+        applied, saturated = self.model.actuate(command, offset)
+        result = self.model.step(self.x, applied, float(force_n), self.dt_s)
+        self.x = np.asarray(result.x, dtype=float)
+        self.index += 1
+        return AdvanceResult(np.asarray(applied), np.asarray(saturated, dtype=bool), result.event, result.detail)
