@@ -1,0 +1,194 @@
+"""ROS-free core of the recorder node: serialized messages in, a crash-safe rosbag2 bag out.
+
+The rclpy node subscribes raw (``raw=True``) to every topic and forwards each callback as one
+:meth:`BagRecorder.receive` call; nothing is deserialized. Types come from a typestore (standard
+ROS 2 types plus ``maglev_interfaces``) so each topic's full message definition and RIHS01 hash are
+embedded and any MCAP/rosbags reader decodes the bag without this workspace.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from rosbags.interfaces import Qos
+from rosbags.typesys.store import Typestore
+
+from .accounting import CountCheck, TopicAccount, accounting_to_json, check_counts
+from .errors import RecorderStateError
+from .metadata import (
+    KEY_ACCOUNTING,
+    KEY_EXPERIMENT,
+    KEY_SWEEP_STEPS,
+    ExperimentMetadata,
+    SweepStep,
+    sweep_steps_to_json,
+)
+from .typestore import maglev_typestore, message_definition
+from .writer import BagWriter, WriterOptions
+
+
+def normalize_msgtype(msgtype: str) -> str:
+    """``pkg/Name`` or ``pkg/msg/Name`` -> ``pkg/msg/Name`` (the form bags store)."""
+    parts = msgtype.strip().split("/")
+    if len(parts) == 2:
+        return f"{parts[0]}/msg/{parts[1]}"
+    if len(parts) == 3 and all(parts):
+        return msgtype.strip()
+    raise ValueError(f"msgtype: {msgtype!r} is not 'pkg/msg/Name'")
+
+
+@dataclass(frozen=True)
+class RecordingReport:
+    """What a closed recording holds: per-topic accounting and the check against the bag."""
+
+    path: Path
+    accounts: dict[str, TopicAccount]
+    check: CountCheck
+    flushes: int
+
+
+class BagRecorder:
+    """Record serialized messages into a rosbag2 (MCAP) bag at ``path``.
+
+    Parameters
+    ----------
+    path : Path or str
+        Bag directory to create.
+    typestore : Typestore, optional
+        Source of message definitions; default :func:`~.typestore.maglev_typestore`.
+    options : WriterOptions, optional
+        Chunking / flushing / compression.
+    experiment : ExperimentMetadata, optional
+        Stored at open as custom data ``maglev.experiment``.
+    """
+
+    def __init__(
+        self,
+        path: Path | str,
+        *,
+        typestore: Typestore | None = None,
+        options: WriterOptions | None = None,
+        experiment: ExperimentMetadata | None = None,
+    ) -> None:
+        self._writer = BagWriter(path, options)
+        self._store = typestore
+        self._experiment = experiment
+        self._accounts: dict[str, TopicAccount] = {}
+        self._sweep: list[SweepStep] = []
+        self._flushes_seen = 0
+        self._report: RecordingReport | None = None
+        self._lock = threading.RLock()  # executor threads may deliver callbacks concurrently
+
+    @property
+    def path(self) -> Path:
+        """Bag directory."""
+        return self._writer.path
+
+    def open(self) -> BagRecorder:
+        """Create the bag; writes the experiment metadata if given."""
+        if self._store is None:
+            self._store = maglev_typestore()
+        self._writer.open()
+        if self._experiment is not None:
+            self.set_experiment(self._experiment)
+        return self
+
+    def __enter__(self) -> BagRecorder:
+        return self.open()
+
+    def __exit__(self, exc_type: object, exc: object, tb: object) -> None:
+        if self._report is None:
+            self.close()
+
+    def set_experiment(self, experiment: ExperimentMetadata) -> None:
+        """Store (or replace) the experiment metadata."""
+        self._experiment = experiment
+        self._writer.set_custom_data(KEY_EXPERIMENT, experiment.to_json())
+
+    def add_sweep_step(self, step: SweepStep) -> None:
+        """Append a sweep step to custom data ``maglev.sweep_steps`` (written at once)."""
+        self._sweep.append(step)
+        self._writer.set_custom_data(KEY_SWEEP_STEPS, sweep_steps_to_json(self._sweep))
+
+    def set_custom_data(self, key: str, value: str) -> None:
+        """Any other rosbag2 custom-data entry (keys ``maglev.*`` are reserved for this module)."""
+        if key.startswith("maglev."):
+            raise ValueError(f"key: {key!r} is reserved; use set_experiment / add_sweep_step")
+        self._writer.set_custom_data(key, value)
+
+    def add_topic(
+        self,
+        topic: str,
+        msgtype: str,
+        *,
+        offered_qos_profiles: Sequence[Qos] = (),
+        msgdef: str | None = None,
+        type_hash: str | None = None,
+    ) -> None:
+        """Register a topic before its first message (to record its QoS; otherwise optional).
+
+        ``msgdef``/``type_hash`` override the typestore for types it does not know.
+        """
+        mtype = normalize_msgtype(msgtype)
+        if self._writer.has_topic(topic):
+            return
+        if msgdef is None or type_hash is None:
+            assert self._store is not None, "open() first"
+            msgdef, type_hash = message_definition(self._store, mtype)
+        self._writer.add_topic(
+            topic, mtype, msgdef=msgdef, type_hash=type_hash, offered_qos_profiles=offered_qos_profiles
+        )
+        self._accounts.setdefault(topic, TopicAccount())
+
+    def receive(
+        self,
+        topic: str,
+        msgtype: str,
+        data: bytes | memoryview,
+        receive_time_ns: int,
+        sequence: int | None = None,
+    ) -> None:
+        """Record one serialized message received at ``receive_time_ns`` (publisher ``sequence`` if known)."""
+        with self._lock:
+            if self._report is not None:
+                raise RecorderStateError(f"recorder for {self.path} is closed")
+            if not self._writer.has_topic(topic):
+                self.add_topic(topic, msgtype)
+            account = self._accounts[topic]
+            account.note(sequence)
+            self._writer.write(topic, data, receive_time_ns, sequence=0 if sequence is None else sequence)
+            account.written += 1
+            if (
+                self._writer.flush_count != self._flushes_seen
+            ):  # a chunk just became durable: so does the tally
+                self._flushes_seen = self._writer.flush_count
+                self._writer.set_custom_data(KEY_ACCOUNTING, accounting_to_json(self._accounts))
+
+    def accounts(self) -> dict[str, TopicAccount]:
+        """Per-topic counters so far (a copy)."""
+        return {t: TopicAccount(**a.__dict__) for t, a in self._accounts.items()}
+
+    def flush(self) -> None:
+        """Make everything received so far durable (chunk closed, file flushed, tally stored)."""
+        with self._lock:
+            self._writer.flush()
+            self._flushes_seen = self._writer.flush_count
+            self._writer.set_custom_data(KEY_ACCOUNTING, accounting_to_json(self._accounts))
+
+    def close(self) -> RecordingReport:
+        """Store the final accounting, close the bag and check its counts."""
+        with self._lock:
+            if self._report is not None:
+                return self._report
+            self._writer.set_custom_data(KEY_ACCOUNTING, accounting_to_json(self._accounts))
+            info = self._writer.close()
+            bag_counts = {
+                t["topic_metadata"]["name"]: t["message_count"] for t in info["topics_with_message_count"]
+            }
+            self._report = RecordingReport(
+                self.path, self.accounts(), check_counts(self._accounts, bag_counts), self._writer.flush_count
+            )
+            return self._report

@@ -1,0 +1,252 @@
+"""A crash-safe rosbag2 writer: one MCAP file (``ros2`` profile) plus ``metadata.yaml``.
+
+Why not ``rosbags.rosbag2.Writer``: its MCAP storage closes a chunk only when it passes 1 MiB and
+never flushes the file, so after a SIGKILL up to a MiB plus the file buffer is lost, and chunk
+size is not configurable. Here chunks are closed and the file flushed (``mcap.writer.Writer.flush``)
+when a chunk reaches ``chunk_size_bytes`` or ``flush_period_ns`` of message time has passed, so a
+killed recording keeps every complete chunk. Custom data is also written as MCAP metadata
+records as soon as it is set, so :func:`~maglev_experiments.bags.repair.repair_bag` recovers it.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Literal
+
+from mcap.writer import CompressionType
+from mcap.writer import Writer as McapWriter
+from rosbags.interfaces import Qos
+
+from .errors import BagFormatError, RecorderStateError
+from .manifest import RosbagVersion, TopicEntry, build_manifest, manifest_yaml, qos_to_yaml, write_manifest
+
+MCAP_PROFILE = "ros2"
+CUSTOM_DATA_RECORD = "rosbag2_custom_data"  # our crash-safe copy of custom_data, latest value wins
+_RECORD_OVERHEAD_BYTES = 31  # opcode + length + channel, sequence, log and publish time of a message record
+
+
+@dataclass(frozen=True)
+class WriterOptions:
+    """How a :class:`BagWriter` trades crash safety for throughput.
+
+    Attributes
+    ----------
+    chunk_size_bytes : int
+        Close the current chunk (and flush) once its records exceed this many bytes.
+    flush_period_ns : int
+        Also close and flush once this much message time (ns) passed since the last flush; 0 disables.
+    compression : {"none", "zstd", "lz4"}
+        Chunk compression.
+    fsync : bool
+        ``os.fsync`` after each flush (survives power loss, not only SIGKILL; slower).
+    version : {8, 9}
+        rosbag2 metadata version.
+    """
+
+    chunk_size_bytes: int = 256 * 1024
+    flush_period_ns: int = 500_000_000
+    compression: Literal["none", "zstd", "lz4"] = "none"
+    fsync: bool = False
+    version: RosbagVersion = 9
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.chunk_size_bytes, int) and self.chunk_size_bytes >= 1024):
+            raise ValueError(f"chunk_size_bytes: must be an int >= 1024, not {self.chunk_size_bytes!r}")
+        if not (isinstance(self.flush_period_ns, int) and self.flush_period_ns >= 0):
+            raise ValueError(f"flush_period_ns: must be an int >= 0, not {self.flush_period_ns!r}")
+        if self.compression not in ("none", "zstd", "lz4"):
+            raise ValueError(f"compression: must be 'none', 'zstd' or 'lz4', not {self.compression!r}")
+        if self.version not in (8, 9):
+            raise ValueError(f"version: rosbag2 metadata version must be 8 or 9, not {self.version!r}")
+
+
+_COMPRESSION = {"none": CompressionType.NONE, "zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4}
+
+
+@dataclass
+class _Channel:
+    entry: TopicEntry
+    channel_id: int
+    count: int = 0
+
+
+class BagWriter:
+    """Write a rosbag2 directory ``path`` holding ``<name>_0.mcap`` and ``metadata.yaml``.
+
+    Use as a context manager, or call :meth:`open` / :meth:`close`. Message data must be CDR
+    (what ``rclpy.serialization.serialize_message`` or rosbags' ``serialize_cdr`` return).
+    """
+
+    def __init__(self, path: Path | str, options: WriterOptions | None = None) -> None:
+        self.path = Path(path)
+        self.options = options or WriterOptions()
+        self.mcap_path = self.path / f"{self.path.name}_0.mcap"
+        self._file = None
+        self._mcap: McapWriter | None = None
+        self._closed = False
+        self._schemas: dict[str, int] = {}
+        self._channels: dict[str, _Channel] = {}
+        self._custom: dict[str, str] = {}
+        self._start_ns = 2**63 - 1
+        self._end_ns = 0
+        self._pending_bytes = 0
+        self._last_flush_ns: int | None = None
+        self.flush_count = 0
+
+    # -- state -------------------------------------------------------------------------------
+    def _require_open(self) -> McapWriter:
+        if self._mcap is None:
+            raise RecorderStateError(f"bag {self.path} is {'closed' if self._closed else 'not open'}")
+        return self._mcap
+
+    def open(self) -> BagWriter:
+        """Create the directory and the MCAP file (refuses an existing path)."""
+        if self._mcap is not None or self._closed:
+            raise RecorderStateError(f"bag {self.path} was already opened")
+        if self.path.exists():
+            raise BagFormatError(self.path, "exists already; a bag is never overwritten")
+        self.path.mkdir(parents=True)
+        self._file = self.mcap_path.open("xb")
+        self._mcap = McapWriter(
+            self._file,
+            chunk_size=4 * self.options.chunk_size_bytes,  # we close chunks ourselves, see _maybe_flush
+            compression=_COMPRESSION[self.options.compression],
+        )
+        from maglev_experiments import __version__
+
+        self._mcap.start(profile=MCAP_PROFILE, library=f"maglev_experiments {__version__}")
+        self._flush_file()
+        return self
+
+    def __enter__(self) -> BagWriter:
+        return self.open()
+
+    def __exit__(self, exc_type: object, exc: object, tb: object) -> None:
+        if self._mcap is not None:
+            self.close()
+
+    # -- content -----------------------------------------------------------------------------
+    def add_topic(
+        self,
+        topic: str,
+        msgtype: str,
+        *,
+        msgdef: str,
+        type_hash: str,
+        offered_qos_profiles: Sequence[Qos] = (),
+    ) -> str:
+        """Register ``topic`` of ``msgtype`` with its ros2msg definition and RIHS01 hash."""
+        mcap = self._require_open()
+        if topic in self._channels:
+            known = self._channels[topic].entry.msgtype
+            if known != msgtype:
+                raise ValueError(f"topic: {topic!r} is registered as {known}, not {msgtype}")
+            return topic
+        if msgtype not in self._schemas:
+            self._schemas[msgtype] = mcap.register_schema(msgtype, "ros2msg", msgdef.encode("utf-8"))
+        meta = {
+            "offered_qos_profiles": qos_to_yaml(offered_qos_profiles, 9),
+            "topic_type_hash": type_hash,
+        }
+        cid = mcap.register_channel(topic, "cdr", self._schemas[msgtype], meta)
+        entry = TopicEntry(topic, msgtype, 0, type_hash, tuple(offered_qos_profiles))
+        self._channels[topic] = _Channel(entry, cid)
+        return topic
+
+    def has_topic(self, topic: str) -> bool:
+        """Whether ``topic`` was registered."""
+        return topic in self._channels
+
+    def write(
+        self,
+        topic: str,
+        data: bytes | memoryview,
+        log_time_ns: int,
+        *,
+        publish_time_ns: int | None = None,
+        sequence: int = 0,
+    ) -> None:
+        """Append one serialized message; ``sequence`` (publisher's counter) is stored modulo 2**32."""
+        mcap = self._require_open()
+        try:
+            chan = self._channels[topic]
+        except KeyError:
+            raise ValueError(f"topic: {topic!r} was not registered with add_topic") from None
+        payload = bytes(data)
+        mcap.add_message(
+            chan.channel_id,
+            log_time=int(log_time_ns),
+            data=payload,
+            publish_time=int(log_time_ns if publish_time_ns is None else publish_time_ns),
+            sequence=int(sequence) & 0xFFFFFFFF,
+        )
+        chan.count += 1
+        self._start_ns = min(self._start_ns, int(log_time_ns))
+        self._end_ns = max(self._end_ns, int(log_time_ns))
+        self._pending_bytes += _RECORD_OVERHEAD_BYTES + len(payload)
+        self._maybe_flush(int(log_time_ns))
+
+    def set_custom_data(self, key: str, value: str) -> None:
+        """Set a rosbag2 ``custom_data`` entry (also written to the MCAP file at once)."""
+        mcap = self._require_open()
+        if not isinstance(key, str) or not isinstance(value, str):
+            raise TypeError(f"custom_data {key!r}: key and value must be str")
+        self._custom[key] = value
+        mcap.add_metadata(CUSTOM_DATA_RECORD, {key: value})
+        self._flush_file()
+
+    @property
+    def message_counts(self) -> dict[str, int]:
+        """Messages written per topic so far."""
+        return {t: c.count for t, c in self._channels.items()}
+
+    # -- durability --------------------------------------------------------------------------
+    def _flush_file(self) -> None:
+        assert self._file is not None
+        self._file.flush()
+        if self.options.fsync:
+            os.fsync(self._file.fileno())
+
+    def _maybe_flush(self, now_ns: int) -> None:
+        if self._last_flush_ns is None:
+            self._last_flush_ns = now_ns
+        period = self.options.flush_period_ns
+        if self._pending_bytes >= self.options.chunk_size_bytes or (
+            period and now_ns - self._last_flush_ns >= period
+        ):
+            self.flush()
+            self._last_flush_ns = now_ns
+
+    def flush(self) -> None:
+        """Close the current chunk and flush the file: everything written so far survives a SIGKILL."""
+        mcap = self._require_open()
+        if self._pending_bytes:
+            mcap.flush()
+            self.flush_count += 1
+        self._pending_bytes = 0
+        self._flush_file()
+
+    def close(self) -> dict:
+        """Finish the MCAP summary, write ``metadata.yaml``; returns the manifest mapping."""
+        mcap = self._require_open()
+        info = build_manifest(
+            version=self.options.version,
+            relative_file=self.mcap_path.name,
+            topics=[replace(c.entry, message_count=c.count) for c in self._channels.values()],
+            start_ns=self._start_ns,
+            end_ns=self._end_ns,
+            custom_data=self._custom,
+        )
+        mcap.add_metadata("rosbag2", {"serialized_metadata": manifest_yaml(info)})
+        mcap.finish()
+        self._flush_file()
+        assert self._file is not None
+        self._file.close()
+        self._file = None
+        self._mcap = None
+        self._closed = True
+        write_manifest(self.path, info)
+        return info
