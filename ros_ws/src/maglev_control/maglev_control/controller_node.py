@@ -103,8 +103,10 @@ class ControllerNode(Node):
         except ControllerRejected as exc:
             raise ControllerRejected(f"initial controller {initial!r}: {exc.reason}") from None
         self.runtime = ControllerRuntime(cand.controller)
-        self.active = cand
+        self.active = cand  # the law the parameters describe (runs from the next sample on)
+        self.runtime_law = cand.law  # the law that computed the last command
         self._pending: _Candidate | None = None
+        self._switch_at_next_sample: _Candidate | None = None
         self.log_lines: list[str] = []
         self.add_on_set_parameters_callback(self._on_set)
         self.add_post_set_parameters_callback(self._post_set)
@@ -170,26 +172,22 @@ class ControllerNode(Node):
         return SetParametersResult(successful=True)
 
     def _post_set(self, params: list[Parameter]) -> None:
-        cand, self._pending = self._pending, None
-        if cand is None:
-            return
-        y = self._last_measurement()
-        if y is None or self._last_command is None:  # nothing measured yet: start the law at rest
+        if self._pending is not None:
+            # Taken over at the next sample, with that sample's measurement (exactly bumpless).
+            self._switch_at_next_sample, self._pending = self._pending, None
+            self.active = self._switch_at_next_sample
+
+    def _switch(self, cand: _Candidate, y: np.ndarray, k: int) -> None:
+        if self._last_command is None:  # nothing commanded yet: start the law at rest
             self.runtime = ControllerRuntime(cand.controller)
         else:
             self.runtime.switch_to(cand.controller, y, self._last_command)
-        line = (f"sample {self._last_index + 1}: law {self.active.law!r} -> {cand.law!r} "
-                f"at set point {cand.setpoint_gap_m * 1e3:.3f} mm")
-        self.active = cand
+        line = f"sample {k}: law {self.runtime_law!r} -> {cand.law!r} at set point {cand.setpoint_gap_m * 1e3:.3f} mm"
+        self.runtime_law = cand.law
         self.log_lines.append(line)
         self.get_logger().info(line)
 
     # -- measurements --------------------------------------------------------------------
-    def _last_measurement(self) -> np.ndarray | None:
-        if self._gap is None or self._current is None:
-            return None
-        return np.concatenate([np.asarray(self._gap.gap_m), np.asarray(self._current.current_a)])
-
     def _on_gap(self, msg: GapMeasurement) -> None:
         self._gap = msg
         self._maybe_step()
@@ -210,6 +208,9 @@ class ControllerNode(Node):
         if k < self._last_index:
             return
         y = np.concatenate([np.asarray(gap.gap_m), np.asarray(cur.current_a)])
+        if self._switch_at_next_sample is not None:
+            cand, self._switch_at_next_sample = self._switch_at_next_sample, None
+            self._switch(cand, y, k)
         command, saturated = self.runtime.step(y)
         self._last_command = command
         out = CoilCommand()
@@ -220,7 +221,7 @@ class ControllerNode(Node):
         status = ControllerStatus()
         status.header = gap.header
         status.sample_index = k
-        status.law = self.active.law
+        status.law = self.runtime_law
         status.saturated = np.asarray(saturated, dtype=bool).tolist()
         status.command = out.value
         status.gap_error_m = (self.active.controller.y_ref[: len(gap.gap_m)] - np.asarray(gap.gap_m)).tolist()

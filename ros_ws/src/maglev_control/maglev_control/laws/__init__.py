@@ -1,0 +1,10 @@
+"""Built-in control laws; importing this package registers them.
+
+A new law is a new module here with one :class:`~maglev_control.registry.ControlLaw` subclass
+decorated with :func:`~maglev_control.registry.register_law`, imported below.
+"""
+
+from maglev_control.laws.lqr import LQRLaw, LQRSettings
+from maglev_control.laws.pd import PDGains, PDLaw, PDSettings, design_pd_by_lqr
+
+__all__ = ["LQRLaw", "LQRSettings", "PDGains", "PDLaw", "PDSettings", "design_pd_by_lqr"]

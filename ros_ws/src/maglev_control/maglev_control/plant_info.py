@@ -1,0 +1,92 @@
+"""What the laws need to know about a ``maglev_plant.linear.LinearModel`` beyond its matrices.
+
+States and outputs are classified by the unit suffix of their names (the plant package puts
+units in names): a name ending in ``_a`` is a coil current, one ending in ``_m_s`` (or containing
+``velocity``/``rate``) a velocity, anything else a position-like coordinate (gap, modal
+displacement). The zero-order-hold discretisation lives here too, so every law and the analysis
+discretise the plant the same way.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+import scipy.linalg
+
+from maglev_control.controller import FloatArray
+from maglev_control.errors import LawDesignError
+from maglev_plant.linear import LinearModel
+
+Kind = Literal["position", "velocity", "current"]
+
+
+def name_kind(name: str) -> Kind:
+    """Kind of a state or output from its (unit-suffixed) name."""
+    if name.endswith("_a"):
+        return "current"
+    if name.endswith("_m_s") or "velocity" in name or "rate" in name:
+        return "velocity"
+    return "position"
+
+
+def state_kinds(plant: LinearModel) -> tuple[Kind, ...]:
+    """Kind of every plant state, in state order."""
+    return tuple(name_kind(n) for n in plant.state_names)
+
+
+def command_unit(plant: LinearModel) -> str:
+    """``"A"`` for a current-commanded plant, ``"V"`` for a voltage-commanded one."""
+    return "A" if plant.command_mode == "current" else "V"
+
+
+def indices(plant: LinearModel, kind: Kind) -> np.ndarray:
+    """Indices of the states of ``kind``."""
+    return np.array([i for i, k in enumerate(state_kinds(plant)) if k == kind], dtype=int)
+
+
+def command_to_current_gain(plant: LinearModel) -> float:
+    """Steady-state coil current per unit command (A/A or A/V) with the mechanics frozen.
+
+    ``-A_ee^{-1} B_e`` for the current states ``e``, averaged over the channels: 1 for a current
+    amplifier with a first-order lag, ``1/R`` for a voltage-driven coil. Laws use it to express a
+    command weight per ampere of the current it drives, so one default suits both modes.
+    """
+    e = indices(plant, "current")
+    if e.size == 0:
+        raise LawDesignError("the plant has no coil-current state (no state name ends in '_a')")
+    a_ee = plant.A[np.ix_(e, e)]
+    try:
+        gain = -np.linalg.solve(a_ee, plant.B[e, :])
+    except np.linalg.LinAlgError:
+        raise LawDesignError("the coil-current block of A is singular") from None
+    diag = np.abs(np.diag(gain[:, : min(gain.shape)]))
+    if diag.size == 0 or not np.all(diag > 0):
+        raise LawDesignError("some command does not drive its coil current")
+    return float(np.mean(diag))
+
+
+def zoh(plant: LinearModel, dt_s: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Zero-order-hold discretisation ``(Phi (n,n), Gamma (n,m), Gamma_E (n,q))`` at ``dt_s``.
+
+    Commands and external forces are held over the sample.
+    """
+    n, m = plant.B.shape
+    q = plant.E.shape[1]
+    big = np.zeros((n + m + q, n + m + q))
+    big[:n, :n] = plant.A
+    big[:n, n : n + m] = plant.B
+    big[:n, n + m :] = plant.E
+    ex = scipy.linalg.expm(big * dt_s)
+    return ex[:n, :n], ex[:n, n : n + m], ex[:n, n + m :]
+
+
+def channel_count(plant: LinearModel) -> int:
+    """Number of gap/coil channels, checking the outputs are gaps then currents, one each per command."""
+    m = plant.n_inputs
+    kinds = [name_kind(n) for n in plant.output_names]
+    if kinds != ["position"] * m + ["current"] * m:
+        raise LawDesignError(
+            f"expected outputs to be {m} gap(s) then {m} current(s), got {list(plant.output_names)}"
+        )
+    return m
