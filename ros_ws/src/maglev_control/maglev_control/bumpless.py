@@ -48,7 +48,7 @@ def checked_vector(value: object, name: str, length: int) -> FloatArray:
     arr = np.array(value, dtype=np.float64, copy=True).reshape(-1)
     if arr.shape != (length,):
         raise MeasurementError(f"{name} has length {arr.shape[0]}, expected {length}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():  # the method, not np.all: this runs every sample
         raise MeasurementError(f"{name} has non-finite entries: {arr}")
     return arr
 

@@ -5,11 +5,18 @@ the sensors see at the current sample; ``advance()`` holds a command (and a forc
 over one sample period and integrates the model with its own accurate integrator.
 The node, the ROS-free runner and the tests all call these two methods, so a ROS
 graph in lock-step and a plain loop execute the same arithmetic.
+
+The hot path calls the model's compiled kernels (``PlantModel.kernels()``: the very
+functions behind ``PlantModel.sense/actuate/step``) directly, after checking the
+inputs once here, because the per-call argument checks of the Python methods cost
+more than the integration itself at several thousand samples per second.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+
+import math
 
 import numpy as np
 from numpy.typing import NDArray
@@ -62,12 +69,15 @@ class PlantSimulator:
         if not np.isfinite(initial_gap_offset_m):
             raise ParameterError("initial_gap_offset_m", "must be finite")
         self.model = model
+        self._kernels = model.kernels()
+        self._current_matrix = np.ascontiguousarray(model.current_matrix, dtype=float)
         self.rate_hz = float(rate_hz)
         self.dt_s = 1.0 / self.rate_hz
         x_eq, command_eq = model.equilibrium()
         self.command_eq = np.asarray(command_eq, dtype=float)
         self._x0 = np.array(x_eq, dtype=float)
         self._x0[: model.n_channels] += initial_gap_offset_m
+        self._zero_offset = np.zeros(self.command_eq.shape[0])
         self.reset()
 
     @property
@@ -81,13 +91,13 @@ class PlantSimulator:
 
     def sample(self) -> Sample:
         """Sensor view of the current state (no state change)."""
-        gaps, in_range = self.model.sense(self.x)
+        gaps, in_range = self._kernels.sense(self.x, self._kernels.params)
         return Sample(
             index=self.index,
             time_s=self.index * self.dt_s,
-            gap_measured_m=np.asarray(gaps, dtype=float),
-            in_range=np.asarray(in_range, dtype=bool),
-            current_a=np.asarray(self.model.currents_a(self.x), dtype=float),
+            gap_measured_m=gaps,
+            in_range=in_range,
+            current_a=self._current_matrix @ self.x,
             state=self.x.copy(),
         )
 
@@ -102,15 +112,20 @@ class PlantSimulator:
         command = np.asarray(command, dtype=float).reshape(-1)
         if command.shape != (self.n_commands,):
             raise ModelDimensionError(f"command has {command.shape[0]} entries, the model takes {self.n_commands}")
-        if not (np.all(np.isfinite(command)) and np.isfinite(force_n)):
+        force_n = float(force_n)
+        if not (math.isfinite(force_n) and all(math.isfinite(v) for v in command)):
             raise ModelDimensionError("command and force_n must be finite")
-        offset = None
+        offset = self._zero_offset
         if actuator_offset is not None and np.size(actuator_offset):
             offset = np.asarray(actuator_offset, dtype=float).reshape(-1)
-            if offset.shape != command.shape or not np.all(np.isfinite(offset)):
+            if offset.shape != command.shape or not all(math.isfinite(v) for v in offset):
                 raise ModelDimensionError("actuator_offset must be finite with one entry per command")
-        applied, saturated = self.model.actuate(command, offset)
-        result = self.model.step(self.x, applied, float(force_n), self.dt_s)
-        self.x = np.asarray(result.x, dtype=float)
+        k = self._kernels
+        applied, saturated = k.actuate(command, offset, k.params)
+        x_before = self.x
+        x_next, code = k.step(x_before, applied, force_n, self.dt_s, k.params)
+        event = PlantEventKind(code)
+        detail = self.model.describe_event(event, x_before, x_next) if code else ""
+        self.x = x_next
         self.index += 1
-        return AdvanceResult(np.asarray(applied), np.asarray(saturated, dtype=bool), result.event, result.detail)
+        return AdvanceResult(applied, saturated, event, detail)

@@ -231,9 +231,10 @@ class PlantModel(abc.ABC):
             x_arr, self._inputs(applied, "applied"), self._scalar(force_n, "force_n"), dt, self._flat
         )
         event = PlantEvent(code)
-        return StepResult(x_next, event, self._event_detail(event, x_arr, x_next))
+        return StepResult(x_next, event, self.describe_event(event, x_arr, x_next))
 
-    def _event_detail(self, event: PlantEvent, x_before: FloatArray, x_after: FloatArray) -> str:
+    def describe_event(self, event: PlantEvent, x_before: FloatArray, x_after: FloatArray) -> str:
+        """One sentence on ``event`` for logs and PlantEvent messages ("" for NONE)."""
         p = self._flat
         if event is PlantEvent.CONTACT:
             return f"gap reached the contact gap {p[kn.P_CONTACT] * 1e3:.3f} mm: body held at the magnet"

@@ -1,0 +1,88 @@
+"""The plant node's edges: bad parameter files, non-finite commands, lock-step pairing."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import rclpy
+import yaml
+from maglev_interfaces.msg import CoilCommand, GapMeasurement, PlantEvent
+from rclpy.parameter import Parameter
+
+from maglev_plant.errors import ParameterError
+from maglev_plant.plant_node import DATA_QOS, PlantNode
+from maglev_plant.ros_spin import make_executor, spin_until
+
+PARAMS_DIR = Path(__file__).resolve().parents[2] / "ros_ws/src/maglev_plant/maglev_plant/params"
+
+
+def _bad_params(tmp_path: Path) -> Path:
+    data = yaml.safe_load((PARAMS_DIR / "inoue2004_theory.yaml").read_text())
+    data["parameters"]["mass_kg"] = -0.615
+    path = tmp_path / "negative_mass.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_negative_mass_file_refused_naming_the_field(ros_context, tmp_path: Path) -> None:
+    with pytest.raises(ParameterError, match="mass_kg"):
+        PlantNode(context=ros_context, parameter_overrides=[Parameter("params", value=str(_bad_params(tmp_path)))])
+
+
+def test_cli_reports_the_bad_field(tmp_path: Path) -> None:
+    proc = subprocess.run([sys.executable, "-m", "maglev_experiments.cli.main", "linearize", "ball_inoue",
+                           "--params", str(_bad_params(tmp_path))], capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert "mass_kg" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_nan_command_is_ignored_and_reported(ros_context) -> None:
+    plant = PlantNode(context=ros_context)
+    probe = rclpy.create_node("probe", context=ros_context)
+    gaps: list[GapMeasurement] = []
+    events: list[PlantEvent] = []
+    probe.create_subscription(GapMeasurement, "gap", gaps.append, DATA_QOS)
+    probe.create_subscription(PlantEvent, "plant_events", events.append, DATA_QOS)
+    pub = probe.create_publisher(CoilCommand, "coil_command", DATA_QOS)
+    ex = make_executor(ros_context)
+    ex.add_node(plant)
+    ex.add_node(probe)
+    assert spin_until(ex, lambda: pub.get_subscription_count() > 0, timeout_s=5)
+    pub.publish(CoilCommand(sample_index=0, mode=CoilCommand.MODE_CURRENT, value=[math.nan]))
+    assert spin_until(ex, lambda: bool(events), timeout_s=5)
+    assert events[0].kind == PlantEvent.REJECTED_INPUT and "non-finite" in events[0].detail
+    assert plant.sim.index == 0  # nothing advanced
+    # A valid command for the pending sample advances exactly one sample; a stale one is ignored.
+    i0 = plant.sim.command_eq[0]
+    pub.publish(CoilCommand(sample_index=0, mode=CoilCommand.MODE_CURRENT, value=[i0]))
+    assert spin_until(ex, lambda: plant.sim.index == 1, timeout_s=5)
+    pub.publish(CoilCommand(sample_index=0, mode=CoilCommand.MODE_CURRENT, value=[i0]))
+    spin_until(ex, lambda: False, timeout_s=0.3)
+    assert plant.sim.index == 1
+    assert all(math.isfinite(g.gap_m[0]) for g in gaps)
+    ex.shutdown()
+    probe.destroy_node()
+    plant.destroy_node()
+
+
+def test_wrong_mode_command_rejected(ros_context) -> None:
+    plant = PlantNode(context=ros_context)  # ball_inoue takes currents
+    probe = rclpy.create_node("probe", context=ros_context)
+    events: list[PlantEvent] = []
+    probe.create_subscription(PlantEvent, "plant_events", events.append, DATA_QOS)
+    pub = probe.create_publisher(CoilCommand, "coil_command", DATA_QOS)
+    ex = make_executor(ros_context)
+    ex.add_node(plant)
+    ex.add_node(probe)
+    assert spin_until(ex, lambda: pub.get_subscription_count() > 0, timeout_s=5)
+    pub.publish(CoilCommand(sample_index=0, mode=CoilCommand.MODE_VOLTAGE, value=[10.0]))
+    assert spin_until(ex, lambda: bool(events), timeout_s=5)
+    assert events[0].kind == PlantEvent.REJECTED_INPUT and "mode" in events[0].detail
+    assert plant.sim.index == 0
+    ex.shutdown()
+    probe.destroy_node()
+    plant.destroy_node()

@@ -1,0 +1,73 @@
+"""The installed executables as separate processes, switched from a third process (like ros2 param set)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+from maglev_interfaces.msg import ControllerStatus
+
+from maglev_experiments.cli.graph import executable
+from maglev_experiments.param_client import ParamClient
+from maglev_plant.plant_node import DATA_QOS
+from maglev_plant.ros_spin import make_executor, spin_until
+
+
+@pytest.fixture
+def rig():
+    """Plant and controller processes in lock-step on this test's domain; stopped with SIGINT."""
+    args = ["--ros-args", "-p", "model:=ball_inoue", "-p", "rate_hz:=1000.0", "--log-level", "warn"]
+    procs = [subprocess.Popen([executable("maglev_control", "controller"), *args]),
+             subprocess.Popen([executable("maglev_plant", "plant"), *args, "-p", "duration_s:=600.0"])]
+    yield procs
+    for p in procs:
+        if p.poll() is None:
+            p.send_signal(signal.SIGINT)
+    codes = [p.wait(timeout=10) for p in procs]
+    assert codes == [0, 0], "nodes must stop cleanly on SIGINT"
+
+
+def _statuses(ros_context, count: int, timeout_s: float = 20.0) -> list[ControllerStatus]:
+    import rclpy
+
+    node = rclpy.create_node("status_probe", context=ros_context)
+    got: list[ControllerStatus] = []
+    node.create_subscription(ControllerStatus, "controller_status", got.append, DATA_QOS)
+    ex = make_executor(ros_context)
+    ex.add_node(node)
+    spin_until(ex, lambda: len(got) >= count, timeout_s=timeout_s)
+    ex.shutdown()
+    node.destroy_node()
+    return got
+
+
+def test_switch_from_another_process(rig, ros_context) -> None:
+    first = _statuses(ros_context, 50)
+    assert len(first) >= 50, "the lock-step loop runs across processes"
+    assert {s.law for s in first} == {"pd"}
+    with ParamClient("/maglev_controller", timeout_s=10) as client:
+        assert client.set({"controller": "lqr"}) == [("controller", True, "")]
+        name, ok, reason = client.set({"controller": "fuzzy"})[0]
+        assert not ok and "unknown controller" in reason
+        assert client.get(["controller"]) == {"controller": "lqr"}
+    later = _statuses(ros_context, 200)
+    assert later and later[-1].law == "lqr"
+    # Still levitating after the switch: the controller sees a gap error under 0.1 mm.
+    assert max(abs(s.gap_error_m[0]) for s in later[-100:]) < 0.1e-3
+
+
+def test_cli_controller_set_reports_rejection(rig) -> None:
+    env = dict(os.environ)
+    cli = [sys.executable, "-m", "maglev_experiments.cli.main", "controller", "set"]
+    deadline = time.monotonic() + 30
+    ok = subprocess.run([*cli, "lqr", "--timeout", "10"], env=env, capture_output=True, text=True)
+    assert ok.returncode == 0, ok.stderr
+    assert "controller: set" in ok.stdout
+    bad = subprocess.run([*cli, "fuzzy", "--timeout", "10"], env=env, capture_output=True, text=True)
+    assert bad.returncode == 1
+    assert "REJECTED" in bad.stdout and "unknown controller 'fuzzy'" in bad.stdout
+    assert time.monotonic() < deadline
