@@ -17,8 +17,9 @@ import time
 from pathlib import Path
 
 import numpy as np
-from maglev_experiments.bags import read_topic_arrays, write_arrays_bag
 from rosbags.highlevel import AnyReader
+
+from maglev_experiments.bags import read_topic_arrays, write_arrays_bag
 
 
 def main() -> None:

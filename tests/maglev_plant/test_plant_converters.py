@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from maglev_plant import ModelDimensionError, load_model
 
 ADC_STEP_M = 20e-3 / 65536  # Hata Table A.2: 16-bit +-10 V ADC, sensor 1 V/mm (A.2)

@@ -6,10 +6,11 @@ import itertools
 
 import numpy as np
 import pytest
-from maglev_plant import ModelArgumentError, ModelDimensionError, PlantEvent, load_model
 from numba import njit
 from scipy.integrate import solve_ivp
 from scipy.signal import place_poles
+
+from maglev_plant import ModelArgumentError, ModelDimensionError, PlantEvent, load_model
 
 GAP_ERROR_BOUND_M = 1e-10  # the per-sample bound promised in the model docstrings
 

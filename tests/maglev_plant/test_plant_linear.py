@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from maglev_plant import LinearModel, ModelArgumentError, load_model
 
 # Inoue eq. (10): kP = 1.368 A/mm, kD = 0.0176 A s/mm, in SI

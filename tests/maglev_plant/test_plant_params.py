@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+
 from maglev_plant import (
     ParameterError,
     UnknownModelError,

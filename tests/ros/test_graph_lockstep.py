@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from rclpy.parameter import Parameter
 
 from maglev_experiments.forcing import ForcingNode
 from maglev_experiments.graph import GraphOptions, Switch, run_graph

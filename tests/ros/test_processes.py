@@ -51,7 +51,7 @@ def test_switch_from_another_process(rig, ros_context) -> None:
     assert {s.law for s in first} == {"pd"}
     with ParamClient("/maglev_controller", timeout_s=10) as client:
         assert client.set({"controller": "lqr"}) == [("controller", True, "")]
-        name, ok, reason = client.set({"controller": "fuzzy"})[0]
+        _, ok, reason = client.set({"controller": "fuzzy"})[0]
         assert not ok and "unknown controller" in reason
         assert client.get(["controller"]) == {"controller": "lqr"}
     later = _statuses(ros_context, 200)

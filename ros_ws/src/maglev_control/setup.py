@@ -15,7 +15,13 @@ setup(
     zip_safe=True,
     maintainer="maglev toolkit developers",
     maintainer_email="maglev@example.org",
-    description="Controller laws (PD, LQR, H-infinity, mu), their design and analysis, and the controller node that swaps them at runtime through its controller parameter.",
+    description=(
+        "Controller laws (PD, LQR, H-infinity, mu), their design and analysis, and the controller node that swaps them at runtime through its controller parameter."
+    ),
     license="Apache-2.0",
-    entry_points={"console_scripts": ["controller = maglev_control.controller_node:main"]},
+    entry_points={
+        "console_scripts": [
+            "controller = maglev_control.controller_node:main"
+        ]
+    },
 )

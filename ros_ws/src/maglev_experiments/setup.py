@@ -15,7 +15,14 @@ setup(
     zip_safe=True,
     maintainer="maglev toolkit developers",
     maintainer_email="maglev@example.org",
-    description="Experiment protocols (harmonic, sweep, impulse, step), the experiment and recorder nodes, bag analysis, periodic-orbit analysis and the maglev command-line tool.",
+    description=(
+        "Experiment protocols (harmonic, sweep, impulse, step), the experiment and recorder nodes, bag analysis, periodic-orbit analysis and the maglev command-line tool."
+    ),
     license="Apache-2.0",
-    entry_points={"console_scripts": ["experiment = maglev_experiments.experiment_node:main", "maglev = maglev_experiments.cli.main:main"]},
+    entry_points={
+        "console_scripts": [
+            "experiment = maglev_experiments.experiment_node:main",
+            "maglev = maglev_experiments.cli.main:main"
+        ]
+    },
 )

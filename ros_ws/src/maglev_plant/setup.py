@@ -15,7 +15,13 @@ setup(
     zip_safe=True,
     maintainer="maglev toolkit developers",
     maintainer_email="maglev@example.org",
-    description="Nonlinear maglev plant models (steel ball, thin steel plate) and the plant node that integrates them and publishes gap, coil current, state, events and /clock.",
+    description=(
+        "Nonlinear maglev plant models (steel ball, thin steel plate) and the plant node that integrates them and publishes gap, coil current, state, events and /clock."
+    ),
     license="Apache-2.0",
-    entry_points={"console_scripts": ["plant = maglev_plant.plant_node:main"]},
+    entry_points={
+        "console_scripts": [
+            "plant = maglev_plant.plant_node:main"
+        ]
+    },
 )

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+
 from maglev_experiments.bags import SweepStep
 
 FS_HZ = 1000.0

@@ -7,10 +7,11 @@ import json
 
 import numpy as np
 import pytest
+from synth_signals import FS_HZ, fold_frequencies, harmonic_signal, sweep_branch, sweep_record
+
 from maglev_experiments.analysis import AnalysisInputError, AnalyzeOptions, SweepAnalysis, analyze_bag
 from maglev_experiments.bags import ExperimentMetadata, write_arrays_bag
 from maglev_experiments.cli import bag as bag_cli
-from synth_signals import FS_HZ, fold_frequencies, harmonic_signal, sweep_branch, sweep_record
 
 FREQS = np.arange(14.0, 20.0, 0.25)
 REF_M = 5e-3

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from synth_signals import FS_HZ, harmonic_signal
+
 from maglev_experiments.analysis import (
     AnalysisInputError,
     PeriodOptions,
@@ -15,7 +17,6 @@ from maglev_experiments.analysis import (
     poincare_samples,
     whole_periods,
 )
-from synth_signals import FS_HZ, harmonic_signal
 
 F_HZ = 12.2  # Inoue Fig. 6(b): just below the period-doubling point C (12.3 Hz)
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from maglev_experiments.analysis import AnalysisInputError, TransientOptions, transient_metrics
 
 DT = 1e-3

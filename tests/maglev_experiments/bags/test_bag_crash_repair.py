@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from rosbags.highlevel import AnyReader
+
 from maglev_experiments.bags import (
     BagFormatError,
     McapBag,
@@ -18,7 +20,6 @@ from maglev_experiments.bags import (
     repair_bag,
     write_arrays_bag,
 )
-from rosbags.highlevel import AnyReader
 
 CHILD = r"""
 import os, signal, sys

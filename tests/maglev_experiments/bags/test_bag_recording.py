@@ -6,6 +6,10 @@ import json
 
 import numpy as np
 import pytest
+from mcap_ros2.reader import read_ros2_messages
+from rosbags.highlevel import AnyReader
+from rosbags.rosbag2 import Reader
+
 from maglev_experiments.bags import (
     BagFormatError,
     BagRecorder,
@@ -21,9 +25,6 @@ from maglev_experiments.bags import (
 )
 from maglev_experiments.bags.manifest import read_manifest
 from maglev_experiments.bags.typestore import GAP_MEASUREMENT, PLANT_STATE
-from mcap_ros2.reader import read_ros2_messages
-from rosbags.highlevel import AnyReader
-from rosbags.rosbag2 import Reader
 
 STORE = maglev_typestore()
 META = ExperimentMetadata(

@@ -61,7 +61,7 @@ def run_loop(
     """Simulate ``duration_s`` of plant time; ``switches`` = (time_s, controller) switched in bumplessly."""
     sim = PlantSimulator(model, rate_hz, initial_gap_offset_m)
     runtime = ControllerRuntime(controller)
-    n = int(round(duration_s * rate_hz))
+    n = round(duration_s * rate_hz)
     nc = model.n_channels
     gaps = np.empty((n + 1, nc))
     currents = np.empty((n + 1, nc))

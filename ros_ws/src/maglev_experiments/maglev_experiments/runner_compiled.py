@@ -65,7 +65,7 @@ class CompiledLoop:
             initial_gap_offset_m: float = 0.0) -> tuple[np.ndarray, np.ndarray, int]:
         """Gaps (N+1, channels) measured, commands (N, m), number of contact/drop events."""
         dt = 1.0 / rate_hz
-        n = int(round(duration_s * rate_hz))
+        n = round(duration_s * rate_hz)
         force = np.zeros(n)
         offset = np.zeros(n)
         if protocol is not None:

@@ -44,9 +44,9 @@ RESEND_PERIOD_S = 0.25
 
 
 def stamp_of(time_s: float) -> Time:
-    """builtin_interfaces/Time for a simulation time in seconds (exact for k / rate)."""
-    sec = math.floor(time_s)
-    return Time(sec=int(sec), nanosec=int(round((time_s - sec) * 1e9)) % 1_000_000_000)
+    """builtin_interfaces/Time for a simulation time in seconds (to the nearest ns)."""
+    sec, nanosec = divmod(round(time_s * 1e9), 1_000_000_000)
+    return Time(sec=sec, nanosec=nanosec)
 
 
 @dataclass
@@ -174,7 +174,8 @@ class PlantNode(Node):
             self.faulted = self.faulted or kind in (PlantEvent.CONTACT, PlantEvent.DROP)
             self._event(kind, -1, result.detail)
         if np.any(result.saturated):
-            self._event(PlantEvent.SATURATION, int(np.argmax(result.saturated)), "command clipped to the actuator limits")
+            channel = int(np.argmax(result.saturated))
+            self._event(PlantEvent.SATURATION, channel, "command clipped to the actuator limits")
         if self.duration_s > 0.0 and self.sim.index * self.sim.dt_s >= self.duration_s - 0.5 * self.sim.dt_s:
             self.finished = True
         self._publish(self.sim.sample())

@@ -14,9 +14,8 @@ more than the integration itself at several thousand samples per second.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray

@@ -53,7 +53,8 @@ def _text(r: dict[str, Any]) -> str:
     for sw in r["switches"]:
         lines.append(f"  switched to {sw['law']} at sample {sw['sample']}: "
                      + ("accepted" if sw["accepted"] else f"REJECTED ({sw['reason']})"))
-    lines.append(f"  {'law':5s} {'impulse':>10s} {'max deviation':>14s} {'settling (±' + format(r['band_m'] * 1e3, 'g') + ' mm)':>20s}")
+    band = f"settling (±{r['band_m'] * 1e3:g} mm)"
+    lines.append(f"  {'law':5s} {'impulse':>10s} {'max deviation':>14s} {band:>20s}")
     for ph in r["phases"]:
         st = ph["settling_time_s"]
         lines.append(f"  {ph['law']:5s} {ph['impulse_n_s'] * 1e3:7.2f} mNs {ph['max_deviation_m'] * 1e3:11.3f} mm "

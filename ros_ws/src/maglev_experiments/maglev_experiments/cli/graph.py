@@ -60,7 +60,7 @@ def up_separate(options: GraphOptions) -> dict[str, Any]:
             ctrl.kill()
     wall = time.perf_counter() - started
     return {"processes": "separate", "plant_exit": plant_rc, "wall_s": wall,
-            "samples": int(round(options.duration_s * options.rate_hz))}
+            "samples": round(options.duration_s * options.rate_hz)}
 
 
 def up_inprocess(options: GraphOptions, show_progress: bool) -> dict[str, Any]:
