@@ -1,20 +1,28 @@
 """Experiment protocols: deterministic excitation schedules, ROS-free.
 
 A protocol maps a sample instant to the excitation held over that sample
-(voice-coil force in N and an optional offset on every actuator input). The
-experiment node publishes it in lock-step; the ROS-free runner applies the same
-schedule, so both see identical inputs.
+(voice-coil force in N and an optional offset on every actuator input), and may
+list set-point changes. The experiment node publishes it in lock-step; the
+ROS-free runner applies the same schedule, so both see identical inputs.
 """
 
 from maglev_experiments.protocols.base import Excitation, Protocol, ProtocolError
+from maglev_experiments.protocols.harmonic import HarmonicProtocol
 from maglev_experiments.protocols.impulse import ImpulseProtocol
 from maglev_experiments.protocols.registry import get_protocol, list_protocols, protocol_from_dict
+from maglev_experiments.protocols.step import SetpointProtocol, StepProtocol
+from maglev_experiments.protocols.sweep import SweepProtocol, SweepStepPlan
 
 __all__ = [
     "Excitation",
+    "HarmonicProtocol",
     "ImpulseProtocol",
     "Protocol",
     "ProtocolError",
+    "SetpointProtocol",
+    "StepProtocol",
+    "SweepProtocol",
+    "SweepStepPlan",
     "get_protocol",
     "list_protocols",
     "protocol_from_dict",

@@ -2,10 +2,19 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import ClassVar
 
-from maglev_experiments.protocols.base import Excitation, Protocol, ProtocolError, require_finite
+from maglev_experiments.protocols.base import (
+    NO_EXCITATION,
+    Excitation,
+    Protocol,
+    ProtocolError,
+    require_choice,
+    require_finite,
+    require_whole,
+)
 
 
 @dataclass(frozen=True)
@@ -16,7 +25,8 @@ class ImpulseProtocol(Protocol):
     ``target = "voice_coil"``: ``impulse`` is a force impulse in N s.
     ``target = "actuators"``: ``impulse`` is the pulse area on every actuator input
     (A s or V s, the command's unit). The pulse is held over whole samples, its
-    height chosen so the delivered area is exactly ``impulse``.
+    height chosen so the delivered area is exactly ``impulse``: pulse ``i`` covers the
+    ``round(pulse_s / dt_s)`` (at least one) samples from ``round((at_s + i period_s) / dt_s)``.
     """
 
     name: ClassVar[str] = "impulse"
@@ -33,10 +43,8 @@ class ImpulseProtocol(Protocol):
         require_finite("pulse_s", self.pulse_s, positive=True)
         require_finite("at_s", self.at_s, nonnegative=True)
         require_finite("duration_s", self.duration_s, positive=True)
-        if self.target not in ("voice_coil", "actuators"):
-            raise ProtocolError("target", f"must be 'voice_coil' or 'actuators', not {self.target!r}")
-        if not isinstance(self.count, int) or self.count < 1:
-            raise ProtocolError("count", f"must be a whole number >= 1, got {self.count!r}")
+        require_choice("target", self.target, ("voice_coil", "actuators"))
+        require_whole("count", self.count, minimum=1)
         require_finite("period_s", self.period_s, nonnegative=True)
         if self.count > 1 and self.period_s < self.pulse_s:
             raise ProtocolError("period_s", "must be at least pulse_s when count > 1")
@@ -50,11 +58,16 @@ class ImpulseProtocol(Protocol):
     def excitation(self, time_s: float, dt_s: float) -> Excitation:
         n_samples = max(1, round(self.pulse_s / dt_s))
         k = round(time_s / dt_s)
+        # Only the pulse nearest in continuous time (or a neighbour, after rounding) can hold sample k.
+        guess = 0 if self.count == 1 else math.floor((time_s - self.at_s) / self.period_s)
         hit = False
-        for i in range(self.count):
-            first = round((self.at_s + i * self.period_s) / dt_s)
-            hit = hit or first <= k < first + n_samples
+        for i in (guess - 1, guess, guess + 1):
+            if 0 <= i < self.count:
+                first = round((self.at_s + i * self.period_s) / dt_s)
+                hit = hit or first <= k < first + n_samples
         if not hit:
-            return Excitation()
+            return NO_EXCITATION
         height = self.impulse / (n_samples * dt_s)
-        return Excitation(force_n=height) if self.target == "voice_coil" else Excitation(actuator_offset=height)
+        if self.target == "voice_coil":
+            return Excitation(force_n=height)
+        return Excitation(actuator_offset=height)

@@ -6,9 +6,19 @@ import dataclasses
 from collections.abc import Mapping
 
 from maglev_experiments.protocols.base import Protocol, ProtocolError
+from maglev_experiments.protocols.harmonic import HarmonicProtocol
 from maglev_experiments.protocols.impulse import ImpulseProtocol
+from maglev_experiments.protocols.step import SetpointProtocol, StepProtocol
+from maglev_experiments.protocols.sweep import SweepProtocol
 
-_PROTOCOLS: dict[str, type[Protocol]] = {ImpulseProtocol.name: ImpulseProtocol}
+_BUILTIN: tuple[type[Protocol], ...] = (
+    HarmonicProtocol,
+    ImpulseProtocol,
+    SetpointProtocol,
+    StepProtocol,
+    SweepProtocol,
+)
+_PROTOCOLS: dict[str, type[Protocol]] = {cls.name: cls for cls in _BUILTIN}
 
 
 def register_protocol(cls: type[Protocol]) -> type[Protocol]:
@@ -25,20 +35,37 @@ def get_protocol(name: str) -> type[Protocol]:
     try:
         return _PROTOCOLS[name]
     except KeyError:
-        raise ProtocolError("protocol", f"unknown protocol {name!r}; known: {', '.join(list_protocols())}") from None
+        known = ", ".join(list_protocols())
+        raise ProtocolError("protocol", f"unknown protocol {name!r}; known: {known}") from None
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _coerce(field: dataclasses.Field, value: object) -> object:
+    """JSON/YAML to field type: ints into float fields, lists into tuple fields (of floats)."""
+    annotation = str(field.type)  # the modules use ``from __future__ import annotations``
+    if annotation.startswith("tuple") and isinstance(value, list):
+        value = tuple(value)
+    if "float" in annotation:
+        if isinstance(value, tuple):
+            return tuple(float(v) if _is_number(v) else v for v in value)
+        if _is_number(value):
+            return float(value)
+    return value
 
 
 def protocol_from_dict(name: str, values: Mapping[str, object]) -> Protocol:
-    """Build protocol ``name`` from ``values``; an unknown field is an error naming it."""
+    """Build protocol ``name`` from ``values``; an unknown or missing field is an error naming it."""
     cls = get_protocol(name)
     fields = {f.name: f for f in dataclasses.fields(cls)}
     for key in values:
         if key not in fields:
-            raise ProtocolError(key, f"is not a parameter of {name}; expected one of {', '.join(sorted(fields))}")
-    converted: dict[str, object] = {}
-    for key, value in values.items():
-        default = fields[key].default
-        if isinstance(default, float) and isinstance(value, (int, float)) and not isinstance(value, bool):
-            value = float(value)
-        converted[key] = value
-    return cls(**converted)
+            expected = ", ".join(sorted(fields))
+            raise ProtocolError(key, f"is not a parameter of {name}; expected one of {expected}")
+    for key, f in fields.items():
+        required = f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+        if required and key not in values:
+            raise ProtocolError(key, f"is required by {name}")
+    return cls(**{key: _coerce(fields[key], value) for key, value in values.items()})
