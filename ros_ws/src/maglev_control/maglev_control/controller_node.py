@@ -10,6 +10,7 @@ Parameters: ``controller`` chooses the law at runtime (``ros2 param set
 validated in the on-set callback (known law, finite, in range, nominal loop stable
 at the node's rate) and applied in the post-set callback, between two samples and
 bumplessly; a rejected change leaves the running law exactly as it was.
+Measurements and commands travel as pre-serialized CDR (see ``maglev_plant.wire``).
 """
 
 from __future__ import annotations
@@ -31,11 +32,13 @@ from maglev_control.settings import SettingSpec
 from maglev_plant.errors import MaglevPlantError
 from maglev_plant.linear import LinearModel
 from maglev_plant.models import load_model
-from maglev_plant.plant_node import DATA_QOS
+from maglev_plant.plant_node import COMMAND_WIRE, CURRENT_WIRE, DATA_QOS, GAP_WIRE
 from maglev_plant.ros_spin import run_nodes
+from maglev_plant.wire import WireCodec, WireFormatError
 
 MODE_OF = {"current": CoilCommand.MODE_CURRENT, "voltage": CoilCommand.MODE_VOLTAGE}
 STRUCTURAL = ("model", "params", "rate_hz")
+STATUS_WIRE = WireCodec(ControllerStatus)
 
 
 @dataclass(frozen=True)
@@ -111,15 +114,15 @@ class ControllerNode(Node):
         self.add_on_set_parameters_callback(self._on_set)
         self.add_post_set_parameters_callback(self._post_set)
 
-        self._gap: GapMeasurement | None = None
-        self._current: CoilCurrent | None = None
+        self._gap = None  # decoded GapMeasurement record of the latest sample
+        self._current = None  # decoded CoilCurrent record
         self._last_index = -1
         self._last_command: np.ndarray | None = None
-        self._last_out: tuple[CoilCommand, ControllerStatus] | None = None
+        self._last_out: bytes | None = None
         self.pub_command = self.create_publisher(CoilCommand, "coil_command", DATA_QOS)
         self.pub_status = self.create_publisher(ControllerStatus, "controller_status", DATA_QOS)
-        self.create_subscription(GapMeasurement, "gap", self._on_gap, DATA_QOS)
-        self.create_subscription(CoilCurrent, "coil_current", self._on_current, DATA_QOS)
+        self.create_subscription(GapMeasurement, "gap", self._on_gap, DATA_QOS, raw=True)
+        self.create_subscription(CoilCurrent, "coil_current", self._on_current, DATA_QOS, raw=True)
         self.get_logger().info(f"law {initial!r} on {model_name} at {self.rate_hz:g} Hz")
 
     # -- law construction ----------------------------------------------------------------
@@ -188,12 +191,20 @@ class ControllerNode(Node):
         self.get_logger().info(line)
 
     # -- measurements --------------------------------------------------------------------
-    def _on_gap(self, msg: GapMeasurement) -> None:
-        self._gap = msg
+    def _on_gap(self, data: bytes) -> None:
+        try:
+            self._gap = GAP_WIRE.decode(data)
+        except WireFormatError as exc:
+            self.get_logger().error(f"undecodable gap message ignored: {exc}")
+            return
         self._maybe_step()
 
-    def _on_current(self, msg: CoilCurrent) -> None:
-        self._current = msg
+    def _on_current(self, data: bytes) -> None:
+        try:
+            self._current = CURRENT_WIRE.decode(data)
+        except WireFormatError as exc:
+            self.get_logger().error(f"undecodable coil_current message ignored: {exc}")
+            return
         self._maybe_step()
 
     def _maybe_step(self) -> None:
@@ -202,31 +213,27 @@ class ControllerNode(Node):
             return
         k = gap.sample_index
         if k == self._last_index and self._last_out is not None:
-            cmd, status = self._last_out  # lock-step re-send: answer again, do not step again
-            self.pub_command.publish(cmd)
+            self.pub_command.publish(self._last_out)  # lock-step re-send: answer again, do not step again
             return
         if k < self._last_index:
             return
-        y = np.concatenate([np.asarray(gap.gap_m), np.asarray(cur.current_a)])
+        y = np.array(gap.gap_m + cur.current_a)
+        if not np.isfinite(y).all():
+            self.get_logger().error(f"sample {k}: non-finite measurement ignored")
+            return
         if self._switch_at_next_sample is not None:
             cand, self._switch_at_next_sample = self._switch_at_next_sample, None
             self._switch(cand, y, k)
         command, saturated = self.runtime.step(y)
         self._last_command = command
-        out = CoilCommand()
-        out.header = gap.header
-        out.sample_index = k
-        out.mode = self.command_mode
-        out.value = command.tolist()
-        status = ControllerStatus()
-        status.header = gap.header
-        status.sample_index = k
-        status.law = self.runtime_law
-        status.saturated = np.asarray(saturated, dtype=bool).tolist()
-        status.command = out.value
-        status.gap_error_m = (self.active.controller.y_ref[: len(gap.gap_m)] - np.asarray(gap.gap_m)).tolist()
-        status.error = "" if all(gap.in_range) else "gap outside the sensor range"
-        self._last_index, self._last_out = k, (out, status)
+        command_list = command.tolist()
+        out = COMMAND_WIRE.encode_values((gap.header, k, self.command_mode, command_list))
+        n = len(gap.gap_m)
+        error = "" if all(gap.in_range) else "gap outside the sensor range"
+        gap_error = (self.active.controller.y_ref[:n] - y[:n]).tolist()
+        status = STATUS_WIRE.encode_values((gap.header, k, self.runtime_law, saturated.tolist(), command_list,
+                                            gap_error, error))
+        self._last_index, self._last_out = k, out
         self.pub_command.publish(out)
         self.pub_status.publish(status)
 

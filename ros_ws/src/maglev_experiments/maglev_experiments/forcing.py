@@ -11,7 +11,7 @@ from maglev_interfaces.msg import ExternalForce, GapMeasurement
 from rclpy.node import Node
 
 from maglev_experiments.protocols import Protocol
-from maglev_plant.plant_node import DATA_QOS
+from maglev_plant.plant_node import DATA_QOS, FORCE_WIRE, GAP_WIRE
 
 
 class ForcingNode(Node):
@@ -24,19 +24,17 @@ class ForcingNode(Node):
         self.dt_s = 1.0 / rate_hz
         self.n_actuators = n_actuators
         self._last_index = -1
-        self._last_msg: ExternalForce | None = None
+        self._last_msg: bytes | None = None
         self.pub = self.create_publisher(ExternalForce, "force", DATA_QOS)
-        self.create_subscription(GapMeasurement, "gap", self._on_gap, DATA_QOS)
+        self.create_subscription(GapMeasurement, "gap", self._on_gap, DATA_QOS, raw=True)
 
-    def _on_gap(self, msg: GapMeasurement) -> None:
-        if msg.sample_index == self._last_index and self._last_msg is not None:
+    def _on_gap(self, data: bytes) -> None:
+        gap = GAP_WIRE.decode(data)
+        if gap.sample_index == self._last_index and self._last_msg is not None:
             self.pub.publish(self._last_msg)  # the plant re-sent a stalled sample
             return
-        exc = self.protocol.excitation(msg.sample_index * self.dt_s, self.dt_s)
-        out = ExternalForce()
-        out.header = msg.header
-        out.sample_index = msg.sample_index
-        out.force_n = exc.force_n
-        out.actuator_offset = [exc.actuator_offset] * self.n_actuators if exc.actuator_offset else []
-        self._last_index, self._last_msg = msg.sample_index, out
+        exc = self.protocol.excitation(gap.sample_index * self.dt_s, self.dt_s)
+        offset = (exc.actuator_offset,) * self.n_actuators if exc.actuator_offset else ()
+        out = FORCE_WIRE.encode_values((gap.header, gap.sample_index, exc.force_n, offset))
+        self._last_index, self._last_msg = gap.sample_index, out
         self.pub.publish(out)

@@ -21,7 +21,7 @@ from rclpy.parameter import Parameter
 
 from maglev_control.controller_node import ControllerNode
 from maglev_plant.errors import ParameterError
-from maglev_plant.plant_node import DATA_QOS, PlantNode
+from maglev_plant.plant_node import DATA_QOS, GAP_WIRE, PlantNode
 from maglev_plant.ros_spin import make_executor, spin_until
 
 
@@ -80,9 +80,10 @@ class _GapTrace:
     def __init__(self, node: rclpy.node.Node) -> None:
         self.index: list[int] = []
         self.gap: list[float] = []
-        node.create_subscription(GapMeasurement, "gap", self._on_gap, DATA_QOS)
+        node.create_subscription(GapMeasurement, "gap", self._on_gap, DATA_QOS, raw=True)
 
-    def _on_gap(self, msg: GapMeasurement) -> None:
+    def _on_gap(self, data: bytes) -> None:
+        msg = GAP_WIRE.decode(data)
         if self.index and msg.sample_index <= self.index[-1]:
             return  # a lock-step re-send of the same sample
         self.index.append(msg.sample_index)

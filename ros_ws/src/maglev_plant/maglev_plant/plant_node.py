@@ -5,6 +5,11 @@ Topics (relative names, so a namespace or a remap places them):
   (PlantState), ``plant_events`` (PlantEvent) and ``/clock``;
   subscribes ``coil_command`` (CoilCommand) and ``force`` (ExternalForce).
 
+The hot topics travel as pre-serialized CDR (``maglev_plant.wire``: raw subscriptions,
+``publish(bytes)``): the same messages on the same DDS topics for every other subscriber,
+without building rosidl Python objects each sample, which would cost more than the
+simulation itself.
+
 Modes: ``lockstep`` advances one sample when the command for the last published
 sample has arrived (and, with ``wait_for_force``, the force for it): deterministic and
 as fast as the graph allows. ``realtime`` advances on a wall-clock timer with the
@@ -30,6 +35,7 @@ from maglev_plant.models import load_model
 from maglev_plant.models.base import PlantEvent as PlantEventKind
 from maglev_plant.ros_spin import run_nodes
 from maglev_plant.simulator import PlantSimulator, Sample
+from maglev_plant.wire import WireCodec, WireFormatError
 
 DATA_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 MODE_OF = {"current": CoilCommand.MODE_CURRENT, "voltage": CoilCommand.MODE_VOLTAGE}
@@ -43,10 +49,23 @@ EVENT_MSG_KIND = {
 RESEND_PERIOD_S = 0.25
 
 
-def stamp_of(time_s: float) -> Time:
-    """builtin_interfaces/Time for a simulation time in seconds (to the nearest ns)."""
-    sec, nanosec = divmod(round(time_s * 1e9), 1_000_000_000)
+def time_of_ns(stamp_ns: int) -> Time:
+    """builtin_interfaces/Time of an integer time in ns."""
+    sec, nanosec = divmod(stamp_ns, 1_000_000_000)
     return Time(sec=sec, nanosec=nanosec)
+
+
+GAP_WIRE = WireCodec(GapMeasurement)
+CURRENT_WIRE = WireCodec(CoilCurrent)
+COMMAND_WIRE = WireCodec(CoilCommand)
+FORCE_WIRE = WireCodec(ExternalForce)
+STATE_WIRE = WireCodec(PlantState)
+CLOCK_WIRE = WireCodec(Clock)
+
+
+def stamp_ns_of(index: int, rate_hz: float) -> int:
+    """Simulation time of sample ``index`` in integer ns (exact for rates dividing 1e9)."""
+    return round(index * 1e9 / rate_hz)
 
 
 @dataclass
@@ -81,7 +100,7 @@ class PlantNode(Node):
         self._state_names = list(model.state_names)
         self._held_command = self.sim.command_eq.copy()
         self._force = _HeldForce()
-        self._pending_command: CoilCommand | None = None
+        self._pending_command: tuple[float, ...] | None = None
         self.finished = False
         self.faulted = False
         self.events_published = 0
@@ -92,8 +111,8 @@ class PlantNode(Node):
         self.pub_state = self.create_publisher(PlantState, "plant_state", DATA_QOS)
         self.pub_event = self.create_publisher(PlantEvent, "plant_events", QoSProfile(depth=1000))
         self.pub_clock = self.create_publisher(Clock, "/clock", 10)
-        self.create_subscription(CoilCommand, "coil_command", self._on_command, DATA_QOS)
-        self.create_subscription(ExternalForce, "force", self._on_force, DATA_QOS)
+        self.create_subscription(CoilCommand, "coil_command", self._on_command, DATA_QOS, raw=True)
+        self.create_subscription(ExternalForce, "force", self._on_force, DATA_QOS, raw=True)
         if self.mode == "realtime":
             self.create_timer(self.sim.dt_s, self._on_timer)
             self._publish(self.sim.sample())
@@ -121,7 +140,12 @@ class PlantNode(Node):
         return SetParametersResult(successful=True)
 
     # -- inputs --------------------------------------------------------------------
-    def _on_command(self, msg: CoilCommand) -> None:
+    def _on_command(self, data: bytes) -> None:
+        try:
+            msg = COMMAND_WIRE.decode(data)
+        except WireFormatError as exc:
+            self._event(PlantEvent.REJECTED_INPUT, -1, f"undecodable coil_command: {exc}")
+            return
         if msg.mode != self.command_mode or len(msg.value) != self.sim.n_commands:
             self._event(PlantEvent.REJECTED_INPUT, -1, f"coil_command with mode {msg.mode} and {len(msg.value)} "
                         f"values; this plant takes mode {self.command_mode} with {self.sim.n_commands}")
@@ -133,14 +157,19 @@ class PlantNode(Node):
             self._held_command = np.asarray(msg.value, dtype=float)
             return
         if msg.sample_index == self.sim.index:
-            self._pending_command = msg
+            self._pending_command = msg.value
             self._try_advance()
 
-    def _on_force(self, msg: ExternalForce) -> None:
+    def _on_force(self, data: bytes) -> None:
+        try:
+            msg = FORCE_WIRE.decode(data)
+        except WireFormatError as exc:
+            self._event(PlantEvent.REJECTED_INPUT, -1, f"undecodable force: {exc}")
+            return
         if not (math.isfinite(msg.force_n) and all(math.isfinite(v) for v in msg.actuator_offset)):
             self._event(PlantEvent.REJECTED_INPUT, -1, "force message with a non-finite value ignored")
             return
-        self._force = _HeldForce(msg.sample_index, msg.force_n, tuple(msg.actuator_offset))
+        self._force = _HeldForce(msg.sample_index, msg.force_n, msg.actuator_offset)
         if self.mode == "lockstep":
             self._try_advance()
 
@@ -152,7 +181,7 @@ class PlantNode(Node):
         if self.wait_for_force and self._force.sample_index < self.sim.index:
             return
         self._pending_command = None
-        self._held_command = np.asarray(cmd.value, dtype=float)
+        self._held_command = np.asarray(cmd, dtype=float)
         self._advance()
 
     def _on_timer(self) -> None:
@@ -173,7 +202,7 @@ class PlantNode(Node):
             kind = EVENT_MSG_KIND[result.event]
             self.faulted = self.faulted or kind in (PlantEvent.CONTACT, PlantEvent.DROP)
             self._event(kind, -1, result.detail)
-        if np.any(result.saturated):
+        if result.saturated.any():
             channel = int(np.argmax(result.saturated))
             self._event(PlantEvent.SATURATION, channel, "command clipped to the actuator limits")
         if self.duration_s > 0.0 and self.sim.index * self.sim.dt_s >= self.duration_s - 0.5 * self.sim.dt_s:
@@ -182,33 +211,22 @@ class PlantNode(Node):
 
     # -- outputs -------------------------------------------------------------------
     def _publish(self, s: Sample) -> None:
-        stamp = stamp_of(s.time_s)
-        gap = GapMeasurement()
-        gap.header.stamp = stamp
-        gap.sample_index = s.index
-        gap.gap_m = s.gap_measured_m.tolist()
-        gap.in_range = s.in_range.tolist()
-        cur = CoilCurrent()
-        cur.header.stamp = stamp
-        cur.sample_index = s.index
-        cur.current_a = s.current_a.tolist()
+        header = (stamp_ns_of(s.index, self.sim.rate_hz), "")
         if self.publish_clock:
-            self.pub_clock.publish(Clock(clock=stamp))
+            self.pub_clock.publish(CLOCK_WIRE.encode_values((header[0],)))
         if self.publish_state:
-            st = PlantState()
-            st.header.stamp = stamp
-            st.sample_index = s.index
-            st.model = self.sim.model.name
-            st.state_names = self._state_names
-            st.state = s.state.tolist()
-            self.pub_state.publish(st)
-        self.pub_current.publish(cur)
-        self.pub_gap.publish(gap)  # last: a lock-step controller answers on the gap
+            self.pub_state.publish(STATE_WIRE.encode_values(
+                (header, s.index, self.sim.model.name, self._state_names, s.state.tolist())))
+        # (.tolist(): packing Python floats is twice as fast as packing numpy scalars)
+        self.pub_current.publish(CURRENT_WIRE.encode_values((header, s.index, s.current_a.tolist())))
+        # Last: a lock-step controller answers on the gap.
+        self.pub_gap.publish(GAP_WIRE.encode_values(
+            (header, s.index, s.gap_measured_m.tolist(), s.in_range.tolist())))
         self.samples_published += 1
 
     def _event(self, kind: int, channel: int, detail: str) -> None:
         ev = PlantEvent()
-        ev.header.stamp = stamp_of(self.sim.index * self.sim.dt_s)
+        ev.header.stamp = time_of_ns(stamp_ns_of(self.sim.index, self.sim.rate_hz))
         ev.sample_index = self.sim.index
         ev.kind = kind
         ev.channel = channel

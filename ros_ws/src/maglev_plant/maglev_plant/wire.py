@@ -1,0 +1,542 @@
+"""Fast CDR codec for the hot topics: pre-serialized bytes instead of rosidl message objects.
+
+``WireCodec(MsgClass)`` reads the rosidl-generated class's field description
+(``get_fields_and_field_types()``, nested types through their own classes) once and generates
+Python source for that type: ``encode_values`` / ``encode`` pack a whole message with one
+``struct.Struct.pack`` and ``decode`` unpacks it with one ``unpack_from``. A message's byte layout
+is fixed once its string and sequence lengths are known, so a layout (one ``Struct``) is cached per
+*length signature*: the tuple of those lengths in field order (a sequence of strings contributes
+the tuple of its strings' lengths). ``decode`` tries the layout it saw last and checks every length
+prefix against it; on a mismatch it tries the layout before that, then walks the buffer field by
+field (with bounds checks that name the field) and switches to the matching layout.
+
+Wire format: XCDR1 little endian as Fast-CDR writes it (rmw_fastrtps): the encapsulation header
+``00 01 00 00``, then the fields in order, each primitive aligned to its size (8 for 64-bit types)
+relative to the byte after the header; strings and sequences are a ``uint32`` length (strings count
+their terminating NUL) then the elements, and an empty sequence is not aligned. Constants are not
+serialized. Trailing bytes after the last field (rmw_fastrtps' ``serialize_message`` sizes its
+buffer by an over-estimate) are ignored.
+
+Values: a message is a tuple of its field values in field order; a nested message is a tuple the
+same way (a decoded record is one); a ``builtin_interfaces/Time`` or ``Duration`` may also be an
+integer of nanoseconds. Sequences are any sized iterables (list, tuple, ``array.array``, numpy 1-d
+array); ``decode`` returns them as tuples. Supported field types: bool, byte, (u)int8..64,
+float32/64, string, nested messages, and unbounded sequences of primitives or strings.
+
+This module needs only the generated message classes, not rclpy.
+"""
+
+from __future__ import annotations
+
+import importlib
+import keyword
+import operator
+import struct
+from collections import namedtuple
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from typing import Any
+
+from maglev_plant.errors import MaglevPlantError
+
+ENCAPSULATION = b"\x00\x01\x00\x00"
+_CDR_LE = int.from_bytes(ENCAPSULATION[:2], "little")  # what '<H' reads from a CDR_LE header
+_NS_PER_S = 1_000_000_000
+_MAX_LAYOUTS = 256  # per codec and direction; the cache is cleared when it grows past this
+_PRIMITIVES: dict[str, tuple[str, int]] = {
+    "boolean": ("?", 1), "octet": ("c", 1), "uint8": ("B", 1), "int8": ("b", 1),
+    "uint16": ("H", 2), "int16": ("h", 2), "uint32": ("I", 4), "int32": ("i", 4),
+    "uint64": ("Q", 8), "int64": ("q", 8), "float": ("f", 4), "double": ("d", 8),
+}  # fmt: skip
+_STAMP_TYPES = frozenset({"builtin_interfaces/msg/Time", "builtin_interfaces/msg/Duration"})
+_ENCODE_ERRORS = (struct.error, TypeError, ValueError, AttributeError, OverflowError)
+
+
+class WireFormatError(MaglevPlantError, ValueError):
+    """A buffer or a value does not fit the wire format of ``msgtype``; ``field`` is its dotted name."""
+
+    def __init__(self, msgtype: str, field: str | None, message: str) -> None:
+        self.msgtype = msgtype
+        self.field = field
+        super().__init__(f"{msgtype}.{field}: {message}" if field else f"{msgtype}: {message}")
+
+
+class UnsupportedFieldError(MaglevPlantError, TypeError):
+    """The message type has a field this codec cannot serialize (fixed arrays, bounded types, ...)."""
+
+
+@dataclass(frozen=True)
+class _Leaf:
+    """A non-message field. kind: 'prim' | 'string' | 'seq' (of primitives) | 'strseq'."""
+
+    path: str
+    kind: str
+    typ: str
+    code: str = ""
+    size: int = 0
+
+
+@dataclass(frozen=True)
+class _Node:
+    """A message: its record class and children (a ``_Node`` or an index into the leaves)."""
+
+    record: type
+    children: tuple[_Node | int, ...]
+    stamp: bool  # builtin_interfaces Time/Duration: an int of nanoseconds is accepted too
+
+
+_RECORDS: dict[type, type] = {}
+
+
+def record_class(msg_class: type) -> type:
+    """The namedtuple that ``decode`` returns for ``msg_class`` (same name and field names)."""
+    if msg_class not in _RECORDS:
+        names = list(msg_class.get_fields_and_field_types())
+        _RECORDS[msg_class] = namedtuple(msg_class.__name__, names, module=__name__)
+    return _RECORDS[msg_class]
+
+
+def msgtype_of(msg_class: type) -> str:
+    """``pkg/msg/Name`` of a rosidl-generated message class."""
+    return f"{msg_class.__module__.split('.')[0]}/msg/{msg_class.__name__}"
+
+
+def _resolve(type_name: str) -> type:
+    pkg, *_, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{pkg}.msg"), name)
+
+
+def _leaf_of(path: str, typ: str) -> _Leaf | None:
+    if typ in _PRIMITIVES:
+        return _Leaf(path, "prim", typ, *_PRIMITIVES[typ])
+    if typ == "string":
+        return _Leaf(path, "string", typ)
+    if typ.startswith("sequence<") and typ.endswith(">"):
+        elem = typ[len("sequence<") : -1]
+        if elem in _PRIMITIVES:
+            return _Leaf(path, "seq", typ, *_PRIMITIVES[elem])
+        if elem == "string":
+            return _Leaf(path, "strseq", typ)
+    return None
+
+
+def _compile_tree(msg_class: type, prefix: str, leaves: list[_Leaf]) -> _Node:
+    fields = msg_class.get_fields_and_field_types()
+    if not fields:
+        raise UnsupportedFieldError(f"{msgtype_of(msg_class)}: messages without fields are not supported")
+    children: list[_Node | int] = []
+    for name, typ in fields.items():
+        path = prefix + name
+        if keyword.iskeyword(name):
+            raise UnsupportedFieldError(f"{path}: a field named after a Python keyword is not supported")
+        leaf = _leaf_of(path, typ)
+        if leaf is not None:
+            leaves.append(leaf)
+            children.append(len(leaves) - 1)
+        elif "/" in typ and "<" not in typ and "[" not in typ:
+            children.append(_compile_tree(_resolve(typ), path + ".", leaves))
+        else:
+            raise UnsupportedFieldError(f"{path}: field type {typ!r} is not supported")
+    return _Node(record_class(msg_class), tuple(children), msgtype_of(msg_class) in _STAMP_TYPES)
+
+
+def _split_ns(value: Any) -> tuple[int, int]:
+    """(sec, nanosec) of a stamp given as integer nanoseconds or as a (sec, nanosec) pair."""
+    try:
+        return divmod(operator.index(value), _NS_PER_S)
+    except TypeError:
+        return tuple(value)  # type: ignore[return-value]
+
+
+def _defaults(node: _Node, msg: Any) -> tuple:
+    out = []
+    for name, child in zip(node.record._fields, node.children, strict=True):
+        value = getattr(msg, name)
+        if isinstance(child, _Node):
+            out.append(_defaults(child, value))
+        else:
+            out.append(value if isinstance(value, (bool, int, float, str, bytes)) else tuple(value))
+    return node.record(*out)
+
+
+def _no_record(data: object) -> None:
+    return None
+
+
+class _Source:
+    """Generated code: lines, and the objects it refers to by name."""
+
+    def __init__(self) -> None:
+        self.lines: list[str] = []
+        self.env: dict[str, Any] = {}
+
+    def ref(self, obj: Any, stem: str = "_o") -> str:
+        name = f"{stem}{len(self.env)}"
+        self.env[name] = obj
+        return name
+
+    def compile(self, names: Iterable[str], env: dict[str, Any]) -> list[Callable]:
+        namespace = {**env, **self.env, "_tn": tuple.__new__}
+        exec("\n".join(self.lines), namespace)
+        return [namespace[name] for name in names]
+
+
+class WireCodec:
+    """Encoder/decoder of one message type's CDR bytes, generated from its rosidl class.
+
+    Parameters
+    ----------
+    msg_class : type
+        A rosidl-generated message class, e.g. ``maglev_interfaces.msg.GapMeasurement``.
+
+    Attributes
+    ----------
+    msgtype : str
+        ``pkg/msg/Name``.
+    record : type
+        The namedtuple class :meth:`decode` returns; nested messages have their own record classes.
+    defaults : record
+        The values of a default-constructed message (what :meth:`encode` uses for missing fields).
+
+    Raises
+    ------
+    UnsupportedFieldError
+        The type (or a nested type) has a field type this codec does not handle.
+
+    Examples
+    --------
+    >>> gap = WireCodec(GapMeasurement)
+    >>> data = gap.encode(1_500_000, sample_index=3, gap_m=[5e-3], in_range=[True])
+    >>> gap.decode(data).header.stamp
+    Time(sec=0, nanosec=1500000)
+    """
+
+    # ``encode``, ``encode_values`` and ``decode`` are generated per codec and set as instance
+    # attributes in ``__init__`` (they shadow the documented methods below: no wrapper call).
+
+    def __init__(self, msg_class: type) -> None:
+        self.msg_class = msg_class
+        self.msgtype = msgtype_of(msg_class)
+        self._leaves: list[_Leaf] = []
+        self._tree = _compile_tree(msg_class, "", self._leaves)
+        self.record = self._tree.record
+        self.defaults = _defaults(self._tree, msg_class())
+        self._pack_cache: dict[tuple, Callable[..., bytes]] = {}
+        self._decode_cache: dict[tuple, Callable[..., Any]] = {}
+        self._previous: Callable[..., Any] | None = None  # the layout decoded before the current one
+        self.encode_values, self.encode = self._generate_encoders()
+        trampoline = _Source()
+        trampoline.lines += ["def decode(data):", "    return _cur(data)"]
+        self._slow = self._slow_decode  # one bound method, so ``is`` can tell it from a decoder
+        (self.decode,) = trampoline.compile(["decode"], {"_cur": self._slow})
+        if all(leaf.kind == "prim" for leaf in self._leaves):
+            self._switch(())
+
+    def encode(self, stamp: int | tuple[int, int] | None = None, /, **fields: Any) -> bytes:
+        """CDR bytes (with the encapsulation header) of a message given by field name.
+
+        Parameters
+        ----------
+        stamp : int or (int, int), optional, positional only
+            Only for types with a ``header: std_msgs/Header`` field: ``header.stamp`` in
+            nanoseconds or as ``(sec, nanosec)``; ``frame_id`` is then ``''`` (give ``header=``
+            instead for another frame). Passing both ``stamp`` and ``header`` is a TypeError.
+        **fields
+            Field values (see the module docstring); a missing field takes its default.
+
+        Raises
+        ------
+        WireFormatError
+            A value does not fit its field (wrong type, out of range, not UTF-8 encodable).
+        """
+        raise NotImplementedError  # replaced per instance in __init__
+
+    def encode_values(self, values: tuple) -> bytes:
+        """CDR bytes of a message given as the tuple of its field values in field order.
+
+        ``codec.encode_values(codec.decode(data))`` gives back ``data`` without its trailing slack
+        (padding bytes aside, which are written as zeros).
+        """
+        raise NotImplementedError  # replaced per instance in __init__
+
+    def decode(self, data: bytes | bytearray | memoryview) -> Any:
+        """The record (namedtuple, nested records for nested messages) of a CDR buffer.
+
+        Sequences come back as tuples, ``Time`` as a ``(sec, nanosec)`` record. Bytes after the
+        last field are ignored.
+
+        Raises
+        ------
+        WireFormatError
+            Not little-endian CDR, or the buffer ends before a field or inside a string or sequence
+            (the message names the field), or a string is not UTF-8.
+        """
+        raise NotImplementedError  # replaced per instance in __init__
+
+    # -- encoding ---------------------------------------------------------------------------------
+
+    def _generate_encoders(self) -> list[Callable]:
+        src, tree, leaves = _Source(), self._tree, self._leaves
+        body: list[str] = []
+
+        def unpack(node: _Node, var: str) -> None:
+            if node.stamp:
+                body.append(f"if not _isinstance({var}, _tuple): {var} = _split_ns({var})")
+            names = []
+            for k, child in enumerate(node.children):
+                names.append(f"{var}_{k}" if isinstance(child, _Node) else f"_a{child}")
+            body.append(f"({', '.join(names)},) = {var}")
+            for name, child in zip(names, node.children, strict=True):
+                if isinstance(child, _Node):
+                    unpack(child, name)
+
+        unpack(tree, "_values")
+        key, args = [], ["_CDR_LE"]
+        for i, leaf in enumerate(leaves):
+            if leaf.kind == "prim":
+                args.append(f"_a{i}")
+            elif leaf.kind == "seq":
+                key.append(f"_len(_a{i})")
+                args += [f"_len(_a{i})", f"*_a{i}"]
+            elif leaf.kind == "string":
+                body.append(f"_b{i} = _a{i}.encode()")
+                key.append(f"_len(_b{i})")
+                args += [f"_len(_b{i}) + 1", f"_b{i}"]
+            else:
+                body.append(f"_b{i} = [_s.encode() for _s in _a{i}]")
+                key.append(f"_tuple(_map(_len, _b{i}))")
+                args += [f"_len(_b{i})", f"*[_y for _s in _b{i} for _y in (_len(_s) + 1, _s)]"]
+        if key:
+            body += [f"_key = ({', '.join(key)},)", "_pack = _cache.get(_key)",
+                     "if _pack is None: _pack = _make(_key)"]  # fmt: skip
+        else:
+            body.append(f"_pack = {src.ref(struct.Struct(self._layout(())[0]).pack)}")
+        body.append(f"return _pack({', '.join(args)})")
+        errors = src.ref(_ENCODE_ERRORS)
+        guarded = ["    try:", *(f"        {line}" for line in body), f"    except {errors}:",
+                   "        raise _diagnose(_values) from None"]  # fmt: skip
+        src.lines += ["def encode_values(_values):", *guarded]
+        defaults = [src.ref(v, "_d") for v in self.defaults]
+        fields = self.record._fields
+        params = ", ".join(f"{name}={d}" for name, d in zip(fields, defaults, strict=True))
+        has_header = dict(self.msg_class.get_fields_and_field_types()).get("header") == "std_msgs/Header"
+        src.lines.append(f"def encode({'_stamp=None, /, ' if has_header else ''}*, {params}):")
+        if has_header:
+            d_header = defaults[fields.index("header")]
+            src.lines += ["    if _stamp is not None:",
+                          f"        if header is not {d_header}:",
+                          "            raise TypeError('encode: give the stamp or header=, not both')",
+                          "        header = (_stamp, '')"]  # fmt: skip
+        src.lines.append(f"    _values = ({', '.join(fields)},)")
+        src.lines += guarded
+        env = {"_CDR_LE": _CDR_LE, "_cache": self._pack_cache, "_make": self._make_pack,
+               "_split_ns": _split_ns, "_diagnose": self._diagnose,
+               "_len": len, "_tuple": tuple, "_map": map, "_isinstance": isinstance}  # fmt: skip
+        return src.compile(["encode_values", "encode"], env)
+
+    def _make_pack(self, key: tuple) -> Callable[..., bytes]:
+        if len(self._pack_cache) >= _MAX_LAYOUTS:
+            self._pack_cache.clear()
+        pack = self._pack_cache[key] = struct.Struct(self._layout(key)[0]).pack
+        return pack
+
+    def _diagnose(self, values: Any) -> WireFormatError:
+        """The error naming the first field whose value does not fit (called after a failed pack)."""
+
+        def fail(path: str, value: Any, why: str) -> WireFormatError:
+            return WireFormatError(self.msgtype, path or None, f"{why} (got {value!r:.80})")
+
+        def check(node: _Node, value: Any, path: str) -> WireFormatError | None:
+            if node.stamp and not isinstance(value, tuple):
+                try:
+                    value = _split_ns(value)
+                except TypeError:
+                    return fail(path, value, "need nanoseconds (int) or (sec, nanosec)")
+            try:
+                items = tuple(value)
+            except TypeError:
+                return fail(path, value, f"need a tuple of {len(node.children)} field values")
+            if len(items) != len(node.children):
+                return fail(path, value, f"need {len(node.children)} field values, got {len(items)}")
+            for item, child, name in zip(items, node.children, node.record._fields, strict=True):
+                sub = f"{path}.{name}" if path else name
+                bad = check(child, item, sub) if isinstance(child, _Node) else leaf(self._leaves[child], item)
+                if bad is not None:
+                    return bad
+            return None
+
+        def leaf(spec: _Leaf, value: Any) -> WireFormatError | None:
+            try:
+                if spec.kind == "prim":
+                    struct.pack("<" + spec.code, value)
+                elif spec.kind == "seq":
+                    struct.pack(f"<{len(value)}{spec.code}", *value)
+                elif spec.kind == "string":
+                    value.encode()
+                else:
+                    [s.encode() for s in value]
+            except _ENCODE_ERRORS as exc:
+                return fail(spec.path, value, f"does not fit {spec.typ}: {exc}")
+            return None
+
+        found = check(self._tree, values, "")
+        return found or WireFormatError(self.msgtype, None, f"cannot encode {values!r:.80}")
+
+    # -- layouts ----------------------------------------------------------------------------------
+
+    def _layout(self, key: tuple) -> tuple[str, list[Any], int]:
+        """Struct format, per-leaf tuple indices, and size in bytes of the layout of ``key``.
+
+        ``key`` holds per string its byte count without the NUL (-1 for a zero length prefix),
+        per sequence its length, per sequence of strings the tuple of its strings' byte counts.
+        Per leaf: prim -> index; string -> (prefix index, content index (None for -1), byte count);
+        seq -> (prefix index, start, stop); strseq -> (prefix index, [string entries]).
+        """
+        fmt, where, lengths = ["<H2x"], [], iter(key)
+        pos, idx = 0, 1  # pos relative to the byte after the header; idx into the unpacked tuple
+
+        def take(code: str, size: int, align: int, items: int) -> int:
+            nonlocal pos, idx
+            pad = -pos % align
+            fmt.append(f"{pad}x{code}" if pad else code)
+            pos += pad + size
+            idx += items
+            return idx - items
+
+        def string(n: int) -> tuple[int, int | None, int]:
+            prefix = take("I", 4, 4, 1)
+            return prefix, (take(f"{n}sx", n + 1, 1, 1) if n >= 0 else None), n
+
+        for leaf in self._leaves:
+            if leaf.kind == "prim":
+                where.append(take(leaf.code, leaf.size, leaf.size, 1))
+            elif leaf.kind == "string":
+                where.append(string(next(lengths)))
+            elif leaf.kind == "seq":
+                n, prefix = next(lengths), take("I", 4, 4, 1)
+                start = take(f"{n}{leaf.code}", n * leaf.size, leaf.size, n) if n else idx
+                where.append((prefix, start, start + n))
+            else:
+                counts = next(lengths)
+                where.append((take("I", 4, 4, 1), [string(n) for n in counts]))
+        return "".join(fmt), where, 4 + pos
+
+    # -- decoding ---------------------------------------------------------------------------------
+
+    def _switch(self, key: tuple) -> Callable[..., Any]:
+        """Make the layout of ``key`` the one ``decode`` tries first; returns its decoder."""
+        fast = self._decode_cache.get(key)
+        if fast is None:
+            fast = self._generate_decoder(key)
+            if len(self._decode_cache) >= _MAX_LAYOUTS:
+                self._decode_cache.clear()
+            self._decode_cache[key] = fast
+        self.decode.__globals__["_cur"] = fast
+        return fast
+
+    def _generate_decoder(self, key: tuple) -> Callable[..., Any]:
+        fmt, where, size = self._layout(key)
+        src = _Source()
+        checks = ["_t[0] == _CDR_LE"]
+
+        def string(entry: tuple[int, int | None, int]) -> str:
+            prefix, content, n = entry
+            checks.append(f"_t[{prefix}] == {n + 1}")
+            return "''" if content is None or n == 0 else f"_t[{content}].decode()"
+
+        def expr(node: _Node) -> str:
+            parts = []
+            for child in node.children:
+                if isinstance(child, _Node):
+                    parts.append(expr(child))
+                    continue
+                kind, entry = self._leaves[child].kind, where[child]
+                if kind == "prim":
+                    parts.append(f"_t[{entry}]")
+                elif kind == "string":
+                    parts.append(string(entry))
+                elif kind == "seq":
+                    checks.append(f"_t[{entry[0]}] == {entry[2] - entry[1]}")
+                    parts.append(f"_t[{entry[1]}:{entry[2]}]" if entry[2] > entry[1] else "()")
+                else:
+                    checks.append(f"_t[{entry[0]}] == {len(entry[1])}")
+                    parts.append(f"({''.join(string(e) + ', ' for e in entry[1])})")
+            return f"_tn({src.ref(node.record, '_r')}, ({', '.join(parts)},))"
+
+        build = expr(self._tree)
+        src.lines += [f"def fast(data, _miss=_slow, _unpack={src.ref(struct.Struct(fmt).unpack_from)}):",
+                      f"    if _len(data) >= {size}:",
+                      "        _t = _unpack(data)",
+                      f"        if {' and '.join(checks)}:",
+                      "            try:",
+                      f"                return {build}",
+                      "            except UnicodeDecodeError:",
+                      "                pass",
+                      "    return _miss(data)"]  # fmt: skip
+        return src.compile(["fast"], {"_slow": self._slow, "_CDR_LE": _CDR_LE, "_len": len})[0]
+
+    def _slow_decode(self, data: bytes | bytearray | memoryview) -> Any:
+        current = self.decode.__globals__["_cur"]
+        if self._previous is not None:  # two alternating layouts: no walk
+            record = self._previous(data, _no_record)
+            if record is not None:
+                self.decode.__globals__["_cur"], self._previous = self._previous, current
+                return record
+        fast = self._switch(self._walk(data))
+        self._previous = current if current is not self._slow else None
+        return fast(data, self._inconsistent)
+
+    def _inconsistent(self, data: bytes | bytearray | memoryview) -> Any:
+        raise AssertionError(f"{self.msgtype}: generated decoder disagrees with the checked walk")
+
+    def _walk(self, data: bytes | bytearray | memoryview) -> tuple:
+        """Length signature of ``data``, checking every bound and string (slow, names the field)."""
+        total, u32 = len(data), struct.Struct("<I").unpack_from
+        if total < 4 or data[:2] != ENCAPSULATION[:2]:
+            head = bytes(data[:4]).hex(" ")
+            why = f"not little-endian CDR (encapsulation header {head!r})"
+            raise WireFormatError(self.msgtype, None, why)
+        pos, key = 4, []
+
+        def need(leaf: _Leaf, end: int, what: str) -> None:
+            if end > total:
+                why = f"buffer too short: {what} needs {end} bytes, has {total}"
+                raise WireFormatError(self.msgtype, leaf.path, why)
+
+        def prefix(leaf: _Leaf) -> int:
+            nonlocal pos
+            pos += -(pos - 4) % 4
+            need(leaf, pos + 4, "length prefix")
+            pos += 4
+            return u32(data, pos - 4)[0]
+
+        def string(leaf: _Leaf) -> int:
+            nonlocal pos
+            n = prefix(leaf)
+            need(leaf, pos + n, f"string of {n} bytes")
+            try:
+                str(data[pos : pos + n - 1] if n else b"", "utf-8")
+            except UnicodeDecodeError as exc:
+                raise WireFormatError(self.msgtype, leaf.path, f"string is not UTF-8: {exc}") from None
+            pos += n
+            return n - 1
+
+        for leaf in self._leaves:
+            if leaf.kind == "prim":
+                pos += -(pos - 4) % leaf.size
+                need(leaf, pos + leaf.size, leaf.typ)
+                pos += leaf.size
+            elif leaf.kind == "string":
+                key.append(string(leaf))
+            elif leaf.kind == "seq":
+                n = prefix(leaf)
+                if n:
+                    pos += -(pos - 4) % leaf.size
+                    need(leaf, pos + n * leaf.size, f"sequence of {n} elements")
+                    pos += n * leaf.size
+                key.append(n)
+            else:
+                n = prefix(leaf)
+                need(leaf, pos + 4 * n, f"sequence of {n} strings")
+                key.append(tuple(string(leaf) for _ in range(n)))
+        return tuple(key)
