@@ -76,3 +76,14 @@ def test_switching_pd_lqr_pd_keeps_levitation() -> None:
         around = np.abs(dev[(t >= t_switch - 0.01) & (t < t_switch + 0.05)])
         assert np.max(around) < 20e-6
     assert np.max(np.abs(dev[t > 2.9])) < 20e-6
+
+
+def test_realtime_mode_levitates_on_the_wall_clock() -> None:
+    # Real time: a 1 kHz timer; the plant never waits, the latest command is held.
+    run = run_graph(GraphOptions(model="ball_inoue", controller="lqr", rate_hz=RATE_HZ, mode="realtime",
+                                 duration_s=0.5, initial_gap_offset_m=0.1e-3))
+    assert run.samples == 500
+    assert run.wall_s > 0.4  # it did not run ahead of the clock
+    setpoint = load_model("ball_inoue").equilibrium()[0][0]
+    assert not run.faulted
+    assert abs(run.gap_m[-1] - setpoint) < 0.1e-3

@@ -58,6 +58,11 @@ def test_switch_from_another_process(rig, ros_context) -> None:
     assert later and later[-1].law == "lqr"
     # Still levitating after the switch: the controller sees a gap error under 0.1 mm.
     assert max(abs(s.gap_error_m[0]) for s in later[-100:]) < 0.1e-3
+    with ParamClient("/maglev_controller", timeout_s=10) as client:  # and back: PD -> LQR -> PD
+        assert client.set({"controller": "pd"}) == [("controller", True, "")]
+    back = _statuses(ros_context, 200)
+    assert back[-1].law == "pd"
+    assert max(abs(s.gap_error_m[0]) for s in back[-100:]) < 0.1e-3
 
 
 def test_cli_controller_set_reports_rejection(rig) -> None:
