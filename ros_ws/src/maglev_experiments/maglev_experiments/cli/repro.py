@@ -1,0 +1,40 @@
+"""``maglev repro PAPER [--out DIR]``: recompute a paper's figures and write a report (Markdown + PNG)."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+from pathlib import Path
+from typing import Any
+
+from maglev_experiments.cli.common import CliError, emit
+from maglev_experiments.repro import PAPERS
+
+
+def repro(paper: str, out_dir: Path) -> dict[str, Any]:
+    """Run the reproduction of ``paper``; its ``run`` returns the report's summary."""
+    try:
+        module = importlib.import_module(PAPERS[paper])
+    except ModuleNotFoundError as exc:
+        if exc.name != PAPERS[paper]:
+            raise
+        raise CliError(f"the {paper} reproduction is not part of this version yet") from None
+    out_dir.mkdir(parents=True, exist_ok=True)
+    return dict(module.run(out_dir))
+
+
+def _handle(args: argparse.Namespace) -> int:
+    result = repro(args.paper, Path(args.out))
+    emit(result, args.json, lambda r: "\n".join(f"{k}: {v}" for k, v in r.items()))
+    return 0
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("repro", help="reproduce a source paper's results (report + figures)",
+                              description="Recomputes the figures and numbers of one of the three source papers "
+                              "with this toolkit and writes a Markdown report with PNG figures that puts the "
+                              "paper's numbers next to ours.")
+    p.add_argument("paper", choices=sorted(PAPERS), help="which paper")
+    p.add_argument("--out", default="out/repro", help="output directory (default out/repro)")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.set_defaults(handler=_handle)
