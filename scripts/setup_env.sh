@@ -40,7 +40,7 @@ if [ ! -f "$ROOT/ros_ws/install/setup.bash" ] || [ "$(cat "$STAMPS/build" 2>/dev
   say "colcon build of ros_ws (about 20 s)"
   export AMENT_PREFIX_PATH="$VENV" PATH="$VENV/bin:$PATH"
   unset CMAKE_PREFIX_PATH
-  (cd "$ROOT/ros_ws" && colcon --log-base log build --symlink-install \
+  (cd "$ROOT/ros_ws" && colcon --log-base log build --symlink-install --cmake-force-configure \
      --event-handlers console_cohesion- status- summary+ \
      --cmake-args -DPython3_EXECUTABLE="$VENV/bin/python" -DBUILD_TESTING=OFF >&2)
   echo "$want_build" > "$STAMPS/build"

@@ -22,6 +22,7 @@ setup(
     entry_points={
         "console_scripts": [
             "experiment = maglev_experiments.experiment_node:main",
+            "recorder = maglev_experiments.recorder_node:main",
             "maglev = maglev_experiments.cli.main:main"
         ]
     },

@@ -90,6 +90,38 @@ class _GapTrace:
         self.gap.append(msg.gap_m[0])
 
 
+def build_rig(options: GraphOptions, context: Context, *, wait_for_force: bool,
+              duration_s: float | None = None) -> tuple[PlantNode, ControllerNode]:
+    """The plant and controller nodes of ``options`` on ``context`` (not yet spinning).
+
+    ``duration_s`` overrides ``options.duration_s`` for the plant (0: run until stopped).
+    """
+    plant = PlantNode(
+        context=context,
+        parameter_overrides=[
+            Parameter("model", value=options.model),
+            Parameter("params", value=options.params),
+            Parameter("rate_hz", value=float(options.rate_hz)),
+            Parameter("mode", value=options.mode),
+            Parameter("duration_s", value=float(options.duration_s if duration_s is None else duration_s)),
+            Parameter("initial_gap_offset_m", value=float(options.initial_gap_offset_m)),
+            Parameter("publish_state", value=options.publish_state),
+            Parameter("wait_for_force", value=wait_for_force),
+        ],
+    )
+    controller = ControllerNode(
+        context=context,
+        parameter_overrides=[
+            Parameter("model", value=options.model),
+            Parameter("params", value=options.params),
+            Parameter("rate_hz", value=float(options.rate_hz)),
+            Parameter("controller", value=options.controller),
+            *[Parameter(k, value=float(v)) for k, v in options.controller_settings.items()],
+        ],
+    )
+    return plant, controller
+
+
 def run_graph(
     options: GraphOptions,
     *,
@@ -102,29 +134,7 @@ def run_graph(
     context = Context()
     rclpy.init(context=context, domain_id=domain_id)
     try:
-        plant = PlantNode(
-            context=context,
-            parameter_overrides=[
-                Parameter("model", value=options.model),
-                Parameter("params", value=options.params),
-                Parameter("rate_hz", value=float(options.rate_hz)),
-                Parameter("mode", value=options.mode),
-                Parameter("duration_s", value=float(options.duration_s)),
-                Parameter("initial_gap_offset_m", value=float(options.initial_gap_offset_m)),
-                Parameter("publish_state", value=options.publish_state),
-                Parameter("wait_for_force", value=extra_nodes is not None),
-            ],
-        )
-        controller = ControllerNode(
-            context=context,
-            parameter_overrides=[
-                Parameter("model", value=options.model),
-                Parameter("params", value=options.params),
-                Parameter("rate_hz", value=float(options.rate_hz)),
-                Parameter("controller", value=options.controller),
-                *[Parameter(k, value=float(v)) for k, v in options.controller_settings.items()],
-            ],
-        )
+        plant, controller = build_rig(options, context, wait_for_force=extra_nodes is not None)
         nodes: list[rclpy.node.Node] = [plant, controller]
         trace = _GapTrace(controller) if options.record_gaps else None
         if extra_nodes is not None:

@@ -5,7 +5,7 @@ Protocols (``maglev.experiment`` custom data, or the ``steps`` argument):
 - sweep steps present (``maglev.sweep_steps`` or ``steps=``) -> :class:`SweepAnalysis`;
 - ``harmonic``: one step at ``protocol_params["freq_hz"]``, measured from
   ``protocol_params["t_measure_ns"]`` (default: the second half of the record) -> :class:`SweepAnalysis`;
-- ``impulse`` / ``step`` -> :class:`TransientAnalysis`; the event time is
+- ``impulse`` / ``step`` / ``setpoint`` -> :class:`TransientAnalysis`; the event time is
   ``protocol_params["event_time_ns"]``, else the first non-zero sample of the ExternalForce topic.
 
 The deviation reference is ``reference_gap_m`` if given, else ``protocol_params["setpoint_gap_m"]``,
@@ -66,7 +66,7 @@ class GapSeries:
 def load_gap(
     bag_dir: Path | str, *, topic: str | None = None, channel: int = 0, progress: ProgressFn | None = None
 ) -> GapSeries:
-    """The gap of sensor ``channel`` from the bag's GapMeasurement topic, ordered by stamp."""
+    """The gap of sensor ``channel`` from the bag's GapMeasurement topic, ordered by stamp, one per stamp."""
     with McapBag(bag_dir) as bag:
         name = bag.topic_of_type(GAP_MEASUREMENT, topic)
     arrays = read_topic_arrays(
@@ -79,7 +79,9 @@ def load_gap(
         raise AnalysisInputError("channel", f"{channel} >= the {gaps.shape[1]} sensors of {name}")
     stamp = arrays.stamp_ns
     order = np.argsort(stamp, kind="stable")
-    return GapSeries(name, stamp[order], gaps[order, channel])
+    stamp, gap = stamp[order], gaps[order, channel]
+    keep = np.concatenate(([True], np.diff(stamp) != 0))  # a lock-step plant re-sends a stalled sample
+    return GapSeries(name, stamp[keep], gap[keep])
 
 
 def bag_metadata(bag_dir: Path | str) -> BagMetadata:
@@ -201,7 +203,7 @@ def analyze_bag(
         result: SweepAnalysis | TransientAnalysis = analyze_sweep(
             series, use_steps, ref, opts.sweep, progress
         )
-    elif protocol in ("impulse", "step"):
+    elif protocol in ("impulse", "step", "setpoint"):
         t_event = _event_time_ns(bag_dir, params, opts)
         target = opts.target_gap_m if opts.target_gap_m is not None else params.get("target_gap_m", ref)
         t = (series.stamp_ns - t_event) * 1e-9

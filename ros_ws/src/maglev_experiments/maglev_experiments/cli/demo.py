@@ -1,34 +1,199 @@
-"""``maglev demo``: the ball levitates in lock-step, takes an impulse, and switches PD -> LQR."""
+"""``maglev demo``: Inoue et al.'s main experiment through the ROS 2 graph, recorded and analysed.
+
+The ball of Inoue et al. (2004), theory parameters (eq. 10), PD control (eq. 8), forced by the
+voice coil with f0 = 0.98 N (Fig. 3): a stepped sweep down through the main resonance, then up
+again, the state carried over from step to step. Everything runs through the lock-step graph
+(plant, controller, experiment and recorder nodes in one process) into one MCAP bag, which is
+then analysed from the bag alone. ``maglev demo --impulse`` is the earlier demo (impulse under
+PD, switch to LQR, second impulse).
+
+Choices, checked first with the compiled ROS-free loop (``runner_compiled``, same kernels):
+
+- 5 kHz. At 1 kHz the sampled-data loop shows no period doubling at all on the branch from high
+  frequency (it stays period 1 down to 11.6 Hz); at 2 kHz it doubles at 11.9 Hz, at 5 kHz at
+  12.05-12.10 Hz, at 10 kHz at 12.10-12.125 Hz. The paper's point C is between 12.3 and 12.2 Hz
+  (Fig. 6), so 5 kHz is within 0.05 Hz of this model's fast-sampling limit.
+- The current command is not clipped (``command_min_a = -10 A``, as the paper's model (5), (9)
+  has no limit): with the shipped 0 A floor the high-amplitude branch (which needs commands down
+  to -1.8 A) is cut off and falls to the low branch at 13.6 Hz, without period doubling.
+- Steps: down 15.0 -> 12.4 Hz by 0.2 Hz (the first with 30 settle periods, from rest),
+  12.3 -> 12.0 by 0.05, 11.99 -> 11.90 by 0.01 Hz; up 11.9 -> 14.3 by 0.3 Hz and 14.4 -> 14.8
+  by 0.1 Hz, one goal per segment (the held lock-step plant carries the state over exactly).
+  12 settle + 8 measured forcing periods per step, 12 + 12 in the 0.01 Hz segment. Coarser
+  steps near the end of the high branch knock the response off it early (0.3 Hz steps: at
+  12.25 Hz). In the period-doubling cascade, steps of 0.025-0.05 Hz or dwells under 20 periods
+  let the escape from the cascade hit the magnet (a CONTACT, which ends the run) in about half
+  the variants tried; with the 0.01 Hz segment it jumps down to the low branch at 11.95-11.94 Hz
+  in every variant tried. The up sweep jumps up at 14.5-14.6 Hz (point B).
+- Jumps are adjacent steps whose amplitudes differ by 1.3x (the fold at B is a 1.2 -> 2.0 mm jump).
+About 366 000 samples (73 s of plant time): about 2-3 minutes at the 2-3k samples/s the
+recorded lock-step graph runs here.
+"""
 
 from __future__ import annotations
 
 import argparse
 import sys
+import tempfile
 import time
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from maglev_experiments.analysis_transient import settling_time_s
 from maglev_experiments.cli.common import emit, progress
+from maglev_experiments.cli.experiment import experiment_command
 from maglev_experiments.forcing import ForcingNode
 from maglev_experiments.graph import GraphOptions, Switch, run_graph
 from maglev_experiments.protocols import ImpulseProtocol
 
+DEMO_RATE_HZ = 5000.0
+F0_N = 0.98  # Inoue Fig. 3
+UNCLIPPED = {"command_min_a": -10.0}
+JUMP_RATIO = 1.3
+# (from_hz, to_hz, step_hz, settle_periods, measure_periods): the segments of the sweep, in order.
+SEGMENTS = (
+    (15.0, 15.0, -0.2, 30, 8),  # the first step also absorbs the onset from rest
+    (14.8, 12.4, -0.2, 12, 8),
+    (12.3, 12.0, -0.05, 12, 8),
+    (11.99, 11.9, -0.01, 12, 12),
+    (11.9, 14.3, 0.3, 12, 8),
+    (14.4, 14.8, 0.1, 12, 8),
+)
+PAPER_PD_HZ = (12.2, 12.3)  # Inoue Fig. 6: period 1 at 12.3 Hz, period 2 at 12.2 Hz
 
-def demo(model: str = "ball_inoue", rate_hz: float = 1000.0, duration_s: float = 4.0,
-         impulse_n_s: float = 0.005, band_m: float = 0.05e-3, show_progress: bool = False) -> dict[str, Any]:
+
+def sweep_goals(
+    segments: tuple = SEGMENTS, initial_settle_s: float = 0.5
+) -> list[tuple[str, dict[str, Any]]]:
+    """The demo's goals: one ``sweep`` per segment (the first starts after ``initial_settle_s``)."""
+    goals = []
+    for i, (lo_or_hi, to_hz, step_hz, settle, measure) in enumerate(segments):
+        goals.append(
+            (
+                "sweep",
+                {
+                    "from_hz": lo_or_hi,
+                    "to_hz": to_hz,
+                    "step_hz": step_hz,
+                    "direction": "up" if step_hz > 0 else "down",
+                    "amplitude_n": F0_N,
+                    "settle_periods": settle,
+                    "measure_periods": measure,
+                    "initial_settle_s": initial_settle_s if i == 0 else 0.0,
+                },
+            )
+        )
+    return goals
+
+
+def sweep_demo(outdir: Path, *, show_progress: bool = False, rate_hz: float = DEMO_RATE_HZ) -> dict[str, Any]:
+    """Run, record and analyse the sweep; the result of ``experiment_command`` plus marks and paths."""
+    started = time.perf_counter()
+    graph = GraphOptions(
+        model="ball_inoue", params="inoue2004_theory", controller="pd", rate_hz=rate_hz, duration_s=1.0
+    )
+    bag = outdir / "bag"
+    result = experiment_command(
+        sweep_goals(),
+        bag,
+        graph=graph,
+        plant_overrides=UNCLIPPED,
+        attach="never",
+        plots_dir=outdir / "figures",
+        jump_ratio=JUMP_RATIO,
+        show_progress=show_progress,
+    )
+    result["figures_dir"] = str(outdir / "figures")
+    result["demo_wall_s"] = time.perf_counter() - started
+    analysis = result.get("analysis", {})
+    jumps = {(j["freq_hz"], j["direction"]) for j in analysis.get("jumps", [])}
+    for step in analysis.get("steps", []):
+        step["jump"] = (step["freq_hz"], step["direction"]) in jumps
+    doubled = [
+        s["freq_hz"] for s in analysis.get("steps", []) if s["period"] == 2 and s["direction"] == "down"
+    ]
+    result["first_period_doubling_hz"] = max(doubled) if doubled else None
+    return result
+
+
+def sweep_text(r: dict[str, Any]) -> str:
+    """The response-curve table with jumps and period-doubled steps marked."""
+    lines = [
+        "maglev demo: Inoue et al. 2004, ball_inoue (eq. 10), PD, f0 = 0.98 N, stepped sweep down then up",
+        f"rig      {r['rig']}, current command unclipped (command_min_a = -10 A)",
+    ]
+    for g in r["goals"]:
+        state = "ok" if g["success"] else f"{g['outcome'].upper()}: {g['message']}"
+        lines.append(
+            f"segment  {g['summary'].get('protocol', {}).get('from_hz', '?')} -> "
+            f"{g['summary'].get('protocol', {}).get('to_hz', '?')} Hz: {state}, {g['samples']} samples, "
+            f"{g['steps_per_s']:.0f} samples/s"
+        )
+    rec = r["recording"]
+    lost = "nothing lost" if rec["complete"] else f"LOST {rec['lost']} {rec['mismatched']}"
+    lines.append(f"bag      {r['bag_dir']}: {r['messages_recorded']} messages, {lost}")
+    analysis = r.get("analysis")
+    if analysis is None:
+        lines.append(f"analysis not possible: {r.get('analysis_error', 'no samples')}")
+        return "\n".join(lines)
+    lines.append(f"{'dir':<5}{'freq_hz':>8} {'ampl_mm':>8} {'period':>9} {'w/2_mm':>8}  marks")
+    for s in analysis["steps"]:
+        period = "aperiodic" if s["period"] is None else f"{s['period']}T"
+        half = s["spectrum"][1]["amplitude_m"] * 1e3 if len(s["spectrum"]) > 1 else 0.0
+        marks = []
+        if s["jump"]:
+            marks.append("<- JUMP")
+        if s["period"] == 2:
+            marks.append("PERIOD DOUBLED")
+        elif s["period"] is not None and s["period"] > 2:
+            marks.append(f"period {s['period']}T (cascade)")
+        elif s["period"] is None:
+            marks.append("aperiodic (cascade or transient)")
+        lines.append(
+            f"{s['direction']:<5}{s['freq_hz']:>8.3f} {s['amplitude_m'] * 1e3:>8.4f} {period:>9} "
+            f"{half:>8.4f}  {' '.join(marks)}"
+        )
+    for j in analysis["jumps"]:
+        lines.append(f"jump     {j['direction']} sweep at {j['freq_hz']:.3f} Hz")
+    for lo, hi in analysis.get("hysteresis_bands_hz", []):
+        lines.append(f"hysteresis band {lo:.3f} .. {hi:.3f} Hz")
+    pd = r.get("first_period_doubling_hz")
+    lines.append(
+        f"period doubling on the branch from high frequency first at {pd} Hz "
+        f"(paper, Fig. 6: between {PAPER_PD_HZ[1]} and {PAPER_PD_HZ[0]} Hz)"
+        if pd
+        else "no period doubling found"
+    )
+    lines.append(f"figures  {r['figures_dir']} (response_curve.png and one figure per step)")
+    lines.append(f"wall     {r['demo_wall_s']:.1f} s")
+    return "\n".join(lines)
+
+
+def impulse_demo(
+    model: str = "ball_inoue",
+    rate_hz: float = 1000.0,
+    duration_s: float = 4.0,
+    impulse_n_s: float = 0.005,
+    band_m: float = 0.05e-3,
+    show_progress: bool = False,
+) -> dict[str, Any]:
     """Impulse at 0.5 s (PD), switch to LQR at half time, second impulse after the switch."""
     half = duration_s / 2
-    protocol = ImpulseProtocol(impulse=impulse_n_s, pulse_s=0.002, at_s=0.5, count=2, period_s=half,
-                               duration_s=duration_s)
+    protocol = ImpulseProtocol(
+        impulse=impulse_n_s, pulse_s=0.002, at_s=0.5, count=2, period_s=half, duration_s=duration_s
+    )
     options = GraphOptions(model=model, controller="pd", rate_hz=rate_hz, duration_s=duration_s)
     t0 = time.monotonic()
     run = run_graph(
-        options, switches=[Switch(half, "lqr")],
+        options,
+        switches=[Switch(half, "lqr")],
         extra_nodes=lambda ctx: [ForcingNode(protocol, rate_hz, context=ctx)],
         on_progress=(lambda t, T: progress("demo", t, T, started_s=t0, now_s=time.monotonic()))
-        if show_progress else None)
+        if show_progress
+        else None,
+    )
     t = run.sample_index / rate_hz
     gap = run.gap_m
     setpoint = gap[0]
@@ -36,50 +201,98 @@ def demo(model: str = "ball_inoue", rate_hz: float = 1000.0, duration_s: float =
     for name, start, stop in (("pd", 0.5, half), ("lqr", half + 0.5, duration_s)):
         sel = (t >= start) & (t < stop)
         dev = gap[sel] - setpoint
-        phases.append({
-            "law": name, "impulse_at_s": start, "impulse_n_s": impulse_n_s,
-            "max_deviation_m": float(np.max(np.abs(dev))),
-            "settling_time_s": settling_time_s(t[sel] - start, dev, band_m),
-        })
-    return {"model": model, "rate_hz": rate_hz, "samples": run.samples, "wall_s": run.wall_s,
-            "steps_per_s": run.steps_per_s, "switches": [{"sample": s[0], "law": s[1], "accepted": s[2],
-                                                         "reason": s[3]} for s in run.switches],
-            "band_m": band_m, "phases": phases, "faulted": run.faulted}
+        phases.append(
+            {
+                "law": name,
+                "impulse_at_s": start,
+                "impulse_n_s": impulse_n_s,
+                "max_deviation_m": float(np.max(np.abs(dev))),
+                "settling_time_s": settling_time_s(t[sel] - start, dev, band_m),
+            }
+        )
+    return {
+        "model": model,
+        "rate_hz": rate_hz,
+        "samples": run.samples,
+        "wall_s": run.wall_s,
+        "steps_per_s": run.steps_per_s,
+        "switches": [{"sample": s[0], "law": s[1], "accepted": s[2], "reason": s[3]} for s in run.switches],
+        "band_m": band_m,
+        "phases": phases,
+        "faulted": run.faulted,
+    }
 
 
-def _text(r: dict[str, Any]) -> str:
-    lines = [f"maglev demo: {r['model']} in lock-step at {r['rate_hz']:g} Hz through the ROS 2 graph "
-             f"(plant, controller, forcing nodes)"]
+def impulse_text(r: dict[str, Any]) -> str:
+    lines = [
+        f"maglev demo --impulse: {r['model']} in lock-step at {r['rate_hz']:g} Hz through the ROS 2 graph "
+        f"(plant, controller, forcing nodes)"
+    ]
     for sw in r["switches"]:
-        lines.append(f"  switched to {sw['law']} at sample {sw['sample']}: "
-                     + ("accepted" if sw["accepted"] else f"REJECTED ({sw['reason']})"))
+        lines.append(
+            f"  switched to {sw['law']} at sample {sw['sample']}: "
+            + ("accepted" if sw["accepted"] else f"REJECTED ({sw['reason']})")
+        )
     band = f"settling (±{r['band_m'] * 1e3:g} mm)"
     lines.append(f"  {'law':5s} {'impulse':>10s} {'max deviation':>14s} {band:>20s}")
     for ph in r["phases"]:
         st = ph["settling_time_s"]
-        lines.append(f"  {ph['law']:5s} {ph['impulse_n_s'] * 1e3:7.2f} mNs {ph['max_deviation_m'] * 1e3:11.3f} mm "
-                     f"{(format(st, '.3f') + ' s') if st == st else 'not settled':>20s}")
-    lines.append(f"  {r['samples']} samples in {r['wall_s']:.2f} s wall = {r['steps_per_s']:.0f} steps/s "
-                 f"({r['steps_per_s'] / r['rate_hz']:.1f}x real time)" + ("; PLANT FAULTED" if r["faulted"] else ""))
+        lines.append(
+            f"  {ph['law']:5s} {ph['impulse_n_s'] * 1e3:7.2f} mNs {ph['max_deviation_m'] * 1e3:11.3f} mm "
+            f"{(format(st, '.3f') + ' s') if st == st else 'not settled':>20s}"
+        )
+    lines.append(
+        f"  {r['samples']} samples in {r['wall_s']:.2f} s wall = {r['steps_per_s']:.0f} steps/s "
+        f"({r['steps_per_s'] / r['rate_hz']:.1f}x real time)" + ("; PLANT FAULTED" if r["faulted"] else "")
+    )
     return "\n".join(lines)
 
 
 def _handle(args: argparse.Namespace) -> int:
-    result = demo(args.model, args.rate, args.duration, args.impulse_mns * 1e-3, args.band_mm * 1e-3,
-                  show_progress=not args.json and sys.stderr.isatty())
-    emit(result, args.json, _text)
-    return 1 if result["faulted"] else 0
+    show = not args.json and (args.progress or sys.stderr.isatty())
+    if args.impulse:
+        result = impulse_demo(
+            args.model,
+            args.rate or 1000.0,
+            args.duration,
+            args.impulse_mns * 1e-3,
+            args.band_mm * 1e-3,
+            show_progress=show,
+        )
+        emit(result, args.json, impulse_text)
+        return 1 if result["faulted"] else 0
+    outdir = args.out or Path(tempfile.mkdtemp(prefix="maglev_demo_"))
+    result = sweep_demo(outdir, show_progress=show, rate_hz=args.rate or DEMO_RATE_HZ)
+    emit(result, args.json, sweep_text)
+    if not result["success"]:
+        print(f"maglev demo: {result['message']}", file=sys.stderr)
+        return 1
+    return 0
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser("demo", help="levitate, impulse, switch PD -> LQR, summary",
-                              description="Brings up the ball graph in lock-step, applies a voice-coil impulse "
-                              "under PD, switches to LQR halfway through the controller parameter, applies a "
-                              "second impulse and prints max deviation, settling time and steps/s.")
-    p.add_argument("--model", default="ball_inoue", help="ball_inoue | ball_hata")
-    p.add_argument("--rate", type=float, default=1000.0, help="sample rate, Hz")
-    p.add_argument("--duration", type=float, default=4.0, help="simulated time, s")
-    p.add_argument("--impulse-mns", type=float, default=5.0, help="voice-coil impulse, mN s")
-    p.add_argument("--band-mm", type=float, default=0.05, help="settling band around the set point, mm")
+    p = subparsers.add_parser(
+        "demo",
+        help="Inoue's main experiment: f0 = 0.98 N sweep down and up, recorded and analysed",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description=__doc__,
+    )
+    p.add_argument("--out", type=Path, help="directory for the bag and figures (default: a new temp dir)")
+    p.add_argument(
+        "--rate",
+        type=float,
+        default=None,
+        help=f"sample rate, Hz (default {DEMO_RATE_HZ:g}; --impulse: 1000)",
+    )
+    p.add_argument("--progress", action="store_true", help="progress bar even when stderr is not a terminal")
+    p.add_argument(
+        "--impulse",
+        action="store_true",
+        help="the earlier demo: impulse under PD, switch to LQR, impulse, settling times",
+    )
+    p.add_argument("--model", default="ball_inoue", help="--impulse: ball_inoue | ball_hata")
+    p.add_argument("--duration", type=float, default=4.0, help="--impulse: simulated time, s")
+    p.add_argument("--impulse-mns", type=float, default=5.0, help="--impulse: voice-coil impulse, mN s")
+    p.add_argument("--band-mm", type=float, default=0.05, help="--impulse: settling band, mm")
     p.add_argument("--json", action="store_true", help="print JSON for scripts")
     p.set_defaults(handler=_handle)

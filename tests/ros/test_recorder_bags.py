@@ -1,0 +1,81 @@
+"""The recorder node in the lock-step graph: nothing lost, standard readers, experiment metadata."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from experiment_helpers import options, per_sample
+from mcap_ros2.reader import read_ros2_messages
+from rosbags.highlevel import AnyReader
+from rosbags.rosbag2 import Reader
+
+from maglev_experiments.bags import parse_custom_data
+from maglev_experiments.bags.manifest import read_manifest
+from maglev_experiments.session import run_experiment
+
+RATE_HZ = 1000.0
+IMPULSE = {"impulse": 0.002, "pulse_s": 0.002, "at_s": 0.1, "duration_s": 1.0}
+PER_SAMPLE = ("/gap", "/coil_current", "/plant_state", "/coil_command", "/controller_status")
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    bag = tmp_path_factory.mktemp("rec") / "impulse"
+    return bag, run_experiment("impulse", IMPULSE, bag, options(RATE_HZ))
+
+
+def test_every_published_sample_is_in_the_bag(recorded) -> None:
+    bag, result = recorded
+    assert result.success, result.message
+    n = result.goals[0].samples
+    assert n == 1000
+    for topic in PER_SAMPLE:  # plant and controller publish samples 0..n (n: the sample after the last force)
+        index, _ = per_sample(bag, topic)
+        np.testing.assert_array_equal(index, np.arange(n + 1), err_msg=topic)
+    force_index, force = per_sample(bag, "/force")
+    np.testing.assert_array_equal(force_index, np.arange(n))  # the held plant: sample n is not answered
+    assert np.count_nonzero(force["force_n"]) == 2  # the 2 ms pulse at 1 kHz
+    rec = result.recording
+    assert rec["complete"] and rec["lost"] == 0 and not rec["mismatched"]
+    for topic in PER_SAMPLE:
+        # accounting (publisher sample_index) = what the bag's metadata.yaml counts
+        assert rec["topics"][topic]["missing"] == 0
+    counts = {
+        t["topic_metadata"]["name"]: t["message_count"]
+        for t in read_manifest(bag)["topics_with_message_count"]
+    }
+    assert all(counts[t] == rec["topics"][t]["written"] for t in counts)
+    assert counts["/clock"] >= n + 1
+
+
+def test_rosbags_anyreader_decodes_every_message(recorded) -> None:
+    bag, result = recorded
+    decoded: dict[str, int] = {}
+    with AnyReader([bag]) as reader:
+        for conn, _, raw in reader.messages():
+            reader.deserialize(raw, conn.msgtype)  # raises on a buffer that is not exactly the CDR message
+            decoded[conn.topic] = decoded.get(conn.topic, 0) + 1
+    with Reader(bag) as raw_reader:  # the experiment metadata as rosbags parses metadata.yaml
+        meta = parse_custom_data(raw_reader.storage.metadata.custom)
+    assert decoded == {t: v["written"] for t, v in result.recording["topics"].items() if v["written"]}
+    exp = meta.experiment
+    assert exp.protocol == "impulse" and exp.model == "ball_inoue" and exp.param_set == "inoue2004_theory"
+    assert exp.controller == "pd" and exp.gains["pd.kp"] == pytest.approx(1368.0)  # Inoue eq. 10: 1.368 A/mm
+    assert exp.sample_rate_hz == RATE_HZ and exp.software_version
+    assert exp.protocol_params["event_time_ns"] == 100_000_000 and exp.protocol_params["impulse"] == 0.002
+    assert exp.extra["result"]["success"] and exp.extra["plant_parameters"]["mass_kg"] == 0.615
+    assert read_manifest(bag)["version"] == 9
+
+
+def test_mcap_ros2_reader_decodes_every_message(recorded) -> None:
+    bag, result = recorded
+    files = sorted(bag.glob("*.mcap"))
+    assert len(files) == 1
+    counts: dict[str, int] = {}
+    last_gap = None
+    for msg in read_ros2_messages(str(files[0])):
+        counts[msg.channel.topic] = counts.get(msg.channel.topic, 0) + 1
+        if msg.channel.topic == "/gap":
+            last_gap = msg.ros_msg
+    assert counts == {t: v["written"] for t, v in result.recording["topics"].items() if v["written"]}
+    assert last_gap.sample_index == 1000 and abs(last_gap.gap_m[0] - 5.25e-3) < 20e-6
