@@ -39,9 +39,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from maglev_experiments.analysis_transient import settling_time_s
+from maglev_experiments.analysis.transient import TransientOptions, transient_metrics
 from maglev_experiments.cli.common import emit, progress
 from maglev_experiments.cli.experiment import experiment_command
 from maglev_experiments.forcing import ForcingNode
@@ -199,15 +197,17 @@ def impulse_demo(
     setpoint = gap[0]
     phases = []
     for name, start, stop in (("pd", 0.5, half), ("lqr", half + 0.5, duration_s)):
-        sel = (t >= start) & (t < stop)
-        dev = gap[sel] - setpoint
+        sel = (t >= start - 0.01) & (t < stop)
+        metrics = transient_metrics(t[sel], gap[sel], t_event_s=start, target_m=setpoint,
+                                    options=TransientOptions(band_m=band_m, tail_s=0.2))
+        settling = metrics.settling_time_s
         phases.append(
             {
                 "law": name,
                 "impulse_at_s": start,
                 "impulse_n_s": impulse_n_s,
-                "max_deviation_m": float(np.max(np.abs(dev))),
-                "settling_time_s": settling_time_s(t[sel] - start, dev, band_m),
+                "max_deviation_m": abs(metrics.peak_deviation_m),
+                "settling_time_s": float("nan") if settling is None else settling,
             }
         )
     return {

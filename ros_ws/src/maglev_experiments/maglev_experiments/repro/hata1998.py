@@ -1,0 +1,326 @@
+"""``maglev repro hata1998``: the design and analysis part of Hata (1998), chapters 5, 7 and 9.
+
+Recomputes ``Gnom`` (eq. 5.6) from the ``ball_hata`` linearisation; designs ``K_add``
+(additive model, D-K), ``K_mu`` (structured model, D-K with complex mu) and its
+balanced-truncation reduction, ``K_mu-mix`` (D-scales from the mixed bound) and a D,G-K
+design (which the thesis could not run); the ``+-1.2 mm`` variant; their robust
+stability / performance mu plots (complex and mixed, both bounds), crossover frequencies
+(Table 7.5.2) and the worst-case gain curve (Fig. 9.1). Each controller is written as a
+controller file under ``controllers/`` for the flights on the plant node (added later by
+the lead). ``report.md`` puts the thesis's numbers next to ours.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+THESIS_GNOM = {"gain": -28.9, "poles": [-77.8, 77.8, -28.8]}  # eq. (5.6)
+
+
+def _gnom(problem: Any) -> dict[str, Any]:
+    import control as ct
+
+    tf = ct.tf(problem.nominal)
+    num = np.ravel(tf.num[0][0])
+    num = num[np.abs(num) > 1e-9 * np.max(np.abs(num))]
+    return {"gain": float(num[-1]), "poles": sorted(float(p.real) for p in tf.poles())}
+
+
+def _analyses(problem: Any, k: Any) -> dict[str, Any]:
+    from maglev_control.robust import analyze
+
+    out = {}
+    for mode in ("complex", "mixed"):
+        res = analyze(problem, k, mixed=(mode == "mixed"))
+        out[mode] = res
+    return out
+
+
+def _summary(an: dict[str, Any]) -> dict[str, Any]:
+    return {mode: res.summary() for mode, res in an.items()}
+
+
+def _save(path: Path, problem: Any, k: Any, design: dict[str, Any]) -> str:
+    from maglev_control.robust import save_controller_file
+
+    save_controller_file(
+        path,
+        k,
+        problem.nominal,
+        kind="mu",
+        input_names=("gap_error_m",),
+        output_names=("coil_voltage_dev_v",),
+        operating_point=problem.operating_point,
+        plant_info={"model": problem.plant_model, "parameter_set": problem.parameter_set},
+        design=design,
+    )
+    return str(path)
+
+
+def _design(problem: Any, method: str, **kw: Any) -> Any:
+    from maglev_control.robust import get_method
+
+    res = get_method(method).run(problem, **kw)
+    if not res.success or res.controller is None:
+        raise RuntimeError(f"{method} on {problem.name} failed: {res.message}")
+    return res
+
+
+def run(out_dir: Path) -> dict[str, Any]:
+    """Run the reproduction into ``out_dir``; returns the report's summary (JSON-able)."""
+    from maglev_control.robust import (
+        DGKOptions,
+        crossover_frequency,
+        dgk_iteration,
+        freq_grid,
+        get_problem,
+        reduce_controller,
+        smallest_robust_order,
+        worst_case_gain,
+    )
+    from maglev_control.robust.hata1998 import THESIS_REFERENCE
+    from maglev_control.robust.plots import plot_bounds, plot_worst_case
+
+    out = Path(out_dir)
+    (out / "controllers").mkdir(parents=True, exist_ok=True)
+    (out / "figures").mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    timings: dict[str, float] = {}
+    add = get_problem("hata1998-additive")
+    st = get_problem("hata1998-structured")
+    st12 = get_problem("hata1998-structured-1.2mm")
+    summary: dict[str, Any] = {"gnom": {"ours": _gnom(st), "thesis": THESIS_GNOM}}
+
+    designs: dict[str, tuple[Any, Any, Any]] = {}  # name -> (problem, controller, synthesis result)
+    t = time.perf_counter()
+    r = _design(add, "dk")
+    designs["K_add"] = (add, r.controller, r)
+    timings["K_add"] = time.perf_counter() - t
+    t = time.perf_counter()
+    r = _design(st, "dk")
+    designs["K_mu"] = (st, r.controller, r)
+    timings["K_mu"] = time.perf_counter() - t
+    red = reduce_controller(st, r.controller, 18)
+    designs["K_mu_18"] = (st, red.controller, r)
+    t = time.perf_counter()
+    r = _design(st, "dk-mixed")
+    designs["K_mu_mix"] = (st, r.controller, r)
+    timings["K_mu_mix"] = time.perf_counter() - t
+    t = time.perf_counter()
+    r = dgk_iteration(st, DGKOptions(initial_controller=designs["K_mu"][1]))
+    designs["K_dgk"] = (st, r.controller, r)
+    timings["K_dgk"] = time.perf_counter() - t
+    t = time.perf_counter()
+    r = _design(st12, "dk")
+    designs["K_mu_1.2mm"] = (st12, r.controller, r)
+    timings["K_mu_1.2mm"] = time.perf_counter() - t
+    small = smallest_robust_order(st12, r.controller)
+    designs["K_mu_1.2mm_reduced"] = (st12, small.controller, r)
+
+    results: dict[str, Any] = {}
+    w = freq_grid(1e-1, 1e5, 400)
+    for name, (prob, k, res) in designs.items():
+        an = _analyses(prob, k)
+        entry = {
+            "problem": prob.name,
+            "order": int(k.nstates),
+            "analysis": _summary(an),
+            "crossover_rad_s": crossover_frequency(prob.nominal, k, w),
+            "synthesis": {
+                "method": res.method,
+                "message": res.message,
+                "peak_mu": res.peak_mu,
+                "history_peak_mu": [h.peak_mu for h in res.history],
+            },
+        }
+        entry["file"] = _save(out / "controllers" / f"{name}.npz", prob, k, entry)
+        fig_rs = plot_bounds(
+            {"complex": an["complex"].rs, "mixed": an["mixed"].rs},
+            out / "figures" / f"{name}_rs.png",
+            title=f"{name}: robust stability",
+        )
+        fig_rp = plot_bounds(
+            {"complex": an["complex"].rp, "mixed": an["mixed"].rp},
+            out / "figures" / f"{name}_rp.png",
+            title=f"{name}: robust performance",
+        )
+        entry["figures"] = [str(fig_rs), str(fig_rp)]
+        results[name] = entry
+    summary["controllers"] = results
+    t = time.perf_counter()
+    alphas = np.array([0.25, 0.5, 0.75, 1.0, 1.25, 1.5])
+    wc = worst_case_gain(st, designs["K_mu"][1], alphas, freq_rad_s=freq_grid(1e-1, 1e4, 60), bisections=10)
+    timings["worst_case"] = time.perf_counter() - t
+    plot_worst_case({"K_mu": wc}, out / "figures" / "worst_case.png", title="worst-case gain (Fig. 9.1)")
+    summary["worst_case"] = {"alpha": wc.alpha, "upper": wc.upper, "lower": wc.lower}
+    timings["total"] = time.perf_counter() - t0
+    summary["timings_s"] = timings
+    summary["comparison"] = _comparison(results, THESIS_REFERENCE, summary["gnom"])
+    summary["flights"] = "pending: the nonlinear ball_hata plant-node flights are added by the lead"
+    (out / "report.md").write_text(_report(summary), encoding="utf-8")
+    summary["report"] = str(out / "report.md")
+    return _plain(summary)
+
+
+def _comparison(results: dict[str, Any], ref: dict[str, float], gnom: dict[str, Any]) -> list[dict[str, Any]]:
+    def peak(name: str, mode: str, which: str) -> float:
+        return float(results[name]["analysis"][mode][which]["upper_peak"])
+
+    rows = [
+        ("Gnom gain (5.6)", -28.9, gnom["ours"]["gain"], "g = 9.8 and unrounded k, x0 in the plant model"),
+        (
+            "K_mu RS peak, complex (9.2.1)",
+            ref["K_mu.rs_complex_peak"],
+            peak("K_mu", "complex", "robust_stability"),
+            "our own D-K run (fits, grid, LFT normalisation differ)",
+        ),
+        (
+            "K_mu RS peak, mixed",
+            ref["K_mu.rs_mixed_peak"],
+            peak("K_mu", "mixed", "robust_stability"),
+            "thesis: option 'u' bound, lower bound ~0 (not tight); ours is certified by our lower bound",
+        ),
+        (
+            "K_mu RP peak, complex",
+            ref["K_mu.rp_complex_peak"],
+            peak("K_mu", "complex", "robust_performance"),
+            "",
+        ),
+        ("K_mu RP peak, mixed", ref["K_mu.rp_mixed_peak"], peak("K_mu", "mixed", "robust_performance"), ""),
+        (
+            "K_mu-mix RS peak, complex",
+            ref["K_mu_mix.rs_complex_peak"],
+            peak("K_mu_mix", "complex", "robust_stability"),
+            "",
+        ),
+        (
+            "K_mu-mix RS peak, mixed",
+            ref["K_mu_mix.rs_mixed_peak"],
+            peak("K_mu_mix", "mixed", "robust_stability"),
+            "",
+        ),
+        (
+            "K_mu-mix RP peak, complex",
+            ref["K_mu_mix.rp_complex_peak"],
+            peak("K_mu_mix", "complex", "robust_performance"),
+            "",
+        ),
+        (
+            "K_mu-mix RP peak, mixed",
+            ref["K_mu_mix.rp_mixed_peak"],
+            peak("K_mu_mix", "mixed", "robust_performance"),
+            "",
+        ),
+        (
+            "K_add crossover rad/s (7.5.2)",
+            ref["K_add.crossover_rad_s"],
+            results["K_add"]["crossover_rad_s"],
+            "",
+        ),
+        ("K_mu crossover rad/s", ref["K_mu.crossover_rad_s"], results["K_mu"]["crossover_rad_s"], ""),
+        (
+            "K_mu-mix crossover rad/s",
+            ref["K_mu_mix.crossover_rad_s"],
+            results["K_mu_mix"]["crossover_rad_s"],
+            "",
+        ),
+        (
+            "K_mu order (full)",
+            ref["K_mu.order_full"],
+            results["K_mu"]["order"],
+            "D-scale fit orders chosen automatically",
+        ),
+        (
+            "K_mu order (reduced)",
+            ref["K_mu.order_reduced"],
+            results["K_mu_18"]["order"],
+            "truncated to 18 as in 7.5",
+        ),
+        ("K_mu 1.2 mm order (full)", ref["K_mu_1.2mm.order_full"], results["K_mu_1.2mm"]["order"], ""),
+        (
+            "K_mu 1.2 mm order (reduced)",
+            ref["K_mu_1.2mm.order_reduced"],
+            results["K_mu_1.2mm_reduced"]["order"],
+            "lowest order keeping the RP peak within 2 %",
+        ),
+    ]
+    return [{"quantity": q, "thesis": t, "ours": o, "note": n} for q, t, o, n in rows]
+
+
+def _report(summary: dict[str, Any]) -> str:
+    lines = [
+        "# Hata (1998) reproduction: design and analysis",
+        "",
+        "Thesis numbers next to ours (mu peaks are upper bounds; ours come with a certified lower bound).",
+        "",
+        "| quantity | thesis | ours | note |",
+        "|---|---|---|---|",
+    ]
+    for row in summary["comparison"]:
+        lines.append(f"| {row['quantity']} | {row['thesis']:.4g} | {row['ours']:.4g} | {row['note']} |")
+    lines += [
+        "",
+        "## Controllers",
+        "",
+        "| controller | problem | order | RS c | RS m | RP c | RP m | crossover rad/s |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for name, e in summary["controllers"].items():
+        a = e["analysis"]
+        lines.append(
+            f"| {name} | {e['problem']} | {e['order']} | "
+            f"{a['complex']['robust_stability']['upper_peak']:.3f} | "
+            f"{a['mixed']['robust_stability']['upper_peak']:.3f} | "
+            f"{a['complex']['robust_performance']['upper_peak']:.3f} | "
+            f"{a['mixed']['robust_performance']['upper_peak']:.3f} | {e['crossover_rad_s']:.0f} |"
+        )
+    wc = summary["worst_case"]
+    lines += [
+        "",
+        "## Worst-case gain (Fig. 9.1), K_mu, complex structure",
+        "",
+        "| alpha | upper | lower |",
+        "|---|---|---|",
+    ]
+    lines += [
+        f"| {a:.2f} | {u:.4g} | {lo:.4g} |"
+        for a, u, lo in zip(wc["alpha"], wc["upper"], wc["lower"], strict=True)
+    ]
+    lines += [
+        "",
+        "## Why the numbers differ",
+        "",
+        "* The thesis's Fig. 4.7 / 6.1 did not survive; our LFT (real deltas on Kx, Ki, 1/M, an additive "
+        "complex coil delta, output disturbance with Wperf S) is a reconstruction, so its first H-infinity "
+        "step (D = I) is poorly scaled and K_mu1 is not comparable.",
+        "* D-scale fits: ours are real-pole lead/lag fits of automatically chosen order (<= 4), not the "
+        "Toolbox's autofit; D-K is not convex, so controllers differ even for the same problem.",
+        "* The thesis's mixed bounds used option 'u' (lower bound ~0, upper bound loose); ours minimise the "
+        "D,G bound and certify it with a mixed lower bound, so K_mu's mixed RS peak is much closer to its "
+        "complex peak than 0.192.",
+        "* Eq. (7.13) is printed with gain 1.13e-8, which makes the coil uncertainty of the 1.2 mm model "
+        "negligible; we use it as printed.",
+        "* D,G-K: our G fits (stable G_h, G_N on the jw axis) are approximate and SB10AD struggles with the "
+        "augmented plants; the iteration keeps the best controller, which is the D-K warm start when no "
+        "step improves the mixed peak.",
+        "",
+        f"Flights: {summary['flights']}",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def _plain(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {str(k): _plain(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_plain(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _plain(obj.tolist())
+    if isinstance(obj, np.generic):
+        return obj.item()
+    return obj
