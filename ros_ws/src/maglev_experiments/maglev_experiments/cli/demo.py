@@ -33,6 +33,7 @@ recorded lock-step graph runs here.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import tempfile
 import time
@@ -248,7 +249,15 @@ def impulse_text(r: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def private_domain_id() -> int:
+    """A DDS domain for this process alone (101-200 by pid): a demo must not talk to another graph."""
+    return 101 + os.getpid() % 100
+
+
 def _handle(args: argparse.Namespace) -> int:
+    # The demo brings up its own graph; on a shared domain a second plant (another demo, a
+    # running `maglev up`) would answer on the same topics and break the lock-step.
+    os.environ["ROS_DOMAIN_ID"] = str(private_domain_id() if args.domain_id is None else args.domain_id)
     show = not args.json and (args.progress or sys.stderr.isatty())
     if args.impulse:
         result = impulse_demo(
@@ -294,5 +303,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--duration", type=float, default=4.0, help="--impulse: simulated time, s")
     p.add_argument("--impulse-mns", type=float, default=5.0, help="--impulse: voice-coil impulse, mN s")
     p.add_argument("--band-mm", type=float, default=0.05, help="--impulse: settling band, mm")
+    p.add_argument("--domain-id", type=int, default=None,
+                   help="ROS domain of the demo's graph (default: a private one, so it cannot collide)")
     p.add_argument("--json", action="store_true", help="print JSON for scripts")
     p.set_defaults(handler=_handle)
