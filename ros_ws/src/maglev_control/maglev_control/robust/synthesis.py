@@ -8,6 +8,7 @@ writes a controller file (``maglev_control.robust.controller_file``).
 
 from __future__ import annotations
 
+import abc
 from dataclasses import replace
 from pathlib import Path
 from typing import Any, ClassVar
@@ -21,16 +22,17 @@ from maglev_control.robust.problems import MuProblem, get_problem
 from maglev_control.robust.reduce import reduce_controller
 
 
-class SynthesisMethod:
+class SynthesisMethod(abc.ABC):
     """Contract of a synthesis method: ``run`` returns a ``SynthesisResult``."""
 
     name: ClassVar[str] = ""
     description: ClassVar[str] = ""
 
+    @abc.abstractmethod
     def run(
         self, problem: MuProblem, *, fit_order: int | None = None, max_iter: int | None = None
     ) -> SynthesisResult:
-        raise NotImplementedError
+        """Design a controller for ``problem``."""
 
 
 class DKMethod(SynthesisMethod):
