@@ -36,7 +36,7 @@ class GraphOptions:
     mode: str = "lockstep"
     duration_s: float = 1.0
     initial_gap_offset_m: float = 0.0
-    controller_settings: dict[str, float] = field(default_factory=dict)
+    controller_settings: dict[str, float | str] = field(default_factory=dict)
     publish_state: bool = True
     record_gaps: bool = True
 
@@ -116,7 +116,8 @@ def build_rig(options: GraphOptions, context: Context, *, wait_for_force: bool,
             Parameter("params", value=options.params),
             Parameter("rate_hz", value=float(options.rate_hz)),
             Parameter("controller", value=options.controller),
-            *[Parameter(k, value=float(v)) for k, v in options.controller_settings.items()],
+            *[Parameter(k, value=v if isinstance(v, str) else float(v))
+              for k, v in options.controller_settings.items()],
         ],
     )
     return plant, controller
