@@ -53,10 +53,10 @@ class _StaticGap(ControlLaw):
 
 
 def test_builtin_laws_and_unknown_name() -> None:
-    assert list_laws() == ["lqr", "pd"]
-    with pytest.raises(UnknownLawError, match="unknown control law 'hinf'; known laws: lqr, pd") as info:
-        get_law("hinf")
-    assert isinstance(info.value, KeyError) and info.value.known == ["lqr", "pd"]
+    assert list_laws() == ["hinf", "lqr", "mu", "pd"]
+    with pytest.raises(UnknownLawError, match="unknown control law 'pid'; known laws: hinf, lqr, mu, pd") as info:
+        get_law("pid")
+    assert isinstance(info.value, KeyError) and info.value.known == ["hinf", "lqr", "mu", "pd"]
 
 
 def test_a_new_law_is_a_new_class(scratch_registry, inoue_plant) -> None:
