@@ -7,6 +7,7 @@ we always loop on ``spin_once(timeout_sec=...)`` with a predicate.
 
 from __future__ import annotations
 
+import signal
 import time
 from collections.abc import Callable, Iterable
 
@@ -50,8 +51,13 @@ def run_nodes(nodes: Iterable[Node], done: Callable[[], bool] = lambda: False) -
     executor = make_executor()
     for node in nodes:
         executor.add_node(node)
+    # SIGINT/SIGTERM only set a flag: an exception raised by a signal inside a compiled kernel
+    # call surfaces as a SystemError instead of a clean stop (seen at SIGINT during a run).
+    stop_requested: list[int] = []
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda received, _frame: stop_requested.append(received))
     try:
-        spin_until(executor, done)
+        spin_until(executor, lambda: bool(stop_requested) or done())
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
