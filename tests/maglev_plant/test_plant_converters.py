@@ -42,15 +42,19 @@ def test_hata_dac_quantisation_and_limits():
     applied = np.array([model.actuate([c])[0][0] for c in commands])
     np.testing.assert_allclose(applied / DAC_STEP_V, np.round(applied / DAC_STEP_V), atol=1e-9)
     np.testing.assert_allclose(np.diff(np.unique(applied)), DAC_STEP_V, rtol=1e-9)
-    # the analogue offset (amplifier bias) is added after the DAC, unquantised
+    # the offset is a disturbance added ahead of the DAC (Hata 8.1.1): the sum is quantised
     applied, saturated = model.actuate([0.01], offset=[19.6])
-    assert applied[0] == 19.6 and not saturated[0]
+    assert applied[0] == pytest.approx(round(19.61 / DAC_STEP_V) * DAC_STEP_V) and not saturated[0]
+    # a command beyond the DAC range plus an opposite disturbance: the sum is inside, nothing clips
+    applied, saturated = model.actuate([70.0], offset=[-28.0])
+    assert applied[0] == pytest.approx(round(42.0 / DAC_STEP_V) * DAC_STEP_V)
+    assert not saturated[0]
     # DAC codes -2048..2047: the bipolar converter reaches -50 V but tops out one count below +50 V
     for command, expected in ((60.0, 2047 * DAC_STEP_V), (np.inf, 2047 * DAC_STEP_V), (-1e300, -50.0)):
         applied, saturated = model.actuate([command])
         assert applied[0] == expected and saturated[0]
-    applied, saturated = model.actuate([40.0], offset=[19.6])  # 40 V + 19.6 V bias: the amplifier clips
-    assert applied[0] == 50.0 and saturated[0]
+    applied, saturated = model.actuate([40.0], offset=[19.6])  # 40 V + 19.6 V: the DAC's top code
+    assert applied[0] == pytest.approx(2047 * DAC_STEP_V) and saturated[0]
     applied, saturated = model.actuate([49.97])  # rounds to the top DAC code 2047 (49.976 V): no clipping
     assert applied[0] == pytest.approx(2047 * DAC_STEP_V) and not saturated[0]
     with pytest.raises(ModelDimensionError, match="command has NaN"):

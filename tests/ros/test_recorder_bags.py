@@ -79,3 +79,13 @@ def test_mcap_ros2_reader_decodes_every_message(recorded) -> None:
             last_gap = msg.ros_msg
     assert counts == {t: v["written"] for t, v in result.recording["topics"].items() if v["written"]}
     assert last_gap.sample_index == 1000 and abs(last_gap.gap_m[0] - 5.25e-3) < 20e-6
+
+
+def test_existing_bag_is_refused_with_its_path(ros_context, tmp_path) -> None:
+    from maglev_experiments.bags.errors import BagFormatError
+    from maglev_experiments.recorder_node import RecorderNode
+
+    (tmp_path / "taken").mkdir()
+    with pytest.raises(BagFormatError, match="taken.*exists already"):
+        RecorderNode(bag_dir=tmp_path / "taken", context=ros_context)
+    ros_context.try_shutdown()  # destroys the half-built node: must not raise (it used to hide the error)

@@ -1,6 +1,12 @@
 """Initial controller states for a bumpless switch between laws.
 
-Two rules, applied by :func:`initial_state`:
+Three rules, applied by :func:`initial_state` (the estimate rule first):
+
+- **keep the state**: when the new law has the old one's dynamics (the same discrete matrices),
+  e.g. a set-point change of a controller-file law, whose matrices do not depend on the operating
+  point, the state is kept and only ``y_ref``/``u_ref`` move: the change is a reference step, as
+  on any fixed controller. (Matching the command instead would put an integrating law at its
+  steady state for the new, non-zero error: an enormous state.)
 
 - **carry the estimate**: when the old and the new law both hold a plant-state estimate
   (``state_kind == "plant_estimate"``, same state dimension and, when recorded, state names), the
@@ -27,7 +33,7 @@ import numpy as np
 from maglev_control.controller import FloatArray, LinearController
 from maglev_control.errors import MeasurementError
 
-SwitchMode = Literal["estimate_carried", "command_matched", "zero"]
+SwitchMode = Literal["state_kept", "estimate_carried", "command_matched", "zero"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -60,6 +66,12 @@ def _estimates_compatible(old: LinearController, new: LinearController) -> bool:
         return False
     names_old, names_new = old.metadata.get("state_names"), new.metadata.get("state_names")
     return names_old is None or names_new is None or list(names_old) == list(names_new)
+
+
+def _same_dynamics(old: LinearController, new: LinearController) -> bool:
+    if old.state_kind != new.state_kind or old.n_states != new.n_states or old.n_states == 0:
+        return False
+    return all(np.array_equal(a, b) for a, b in zip(old.discrete_matrices(), new.discrete_matrices(), strict=True))
 
 
 def first_command(controller: LinearController, xc: FloatArray, y: FloatArray) -> FloatArray:
@@ -109,6 +121,9 @@ def initial_state(
         assert previous.x_ref is not None and new.x_ref is not None
         xc = np.asarray(previous_state, dtype=float) + (previous.x_ref - new.x_ref)  # exact when equal
         mode: SwitchMode = "estimate_carried"
+    elif previous is not None and previous_state is not None and _same_dynamics(previous, new):
+        xc = np.array(previous_state, dtype=float)
+        mode = "state_kept"
     else:
         xc = matched_state(new, y, u_last)
         mode = "command_matched"

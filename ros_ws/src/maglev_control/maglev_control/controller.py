@@ -157,3 +157,17 @@ class LinearController:
     def discrete_matrices(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
         """``(Ad, Byd, Bud, Cd, Dd)``."""
         return self.Ad, self.Byd, self.Bud, self.Cd, self.Dd
+
+
+def unclipped(controller: LinearController) -> LinearController:
+    """``controller`` without command limits: its output goes to the plant as computed.
+
+    For a disturbance injected between the controller and the DAC (Hata 8.1.1), the plant's DAC and
+    amplifier clip the sum, so the law must be free to command beyond the limits to cancel it. The
+    metadata records ``clipped_by: "plant"``.
+    """
+    from dataclasses import replace
+
+    infinite = np.full(controller.n_inputs, np.inf)
+    return replace(controller, command_min=-infinite, command_max=infinite,
+                   metadata={**controller.metadata, "clipped_by": "plant"})

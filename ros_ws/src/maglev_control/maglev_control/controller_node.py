@@ -26,7 +26,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from maglev_control import ControllerRejected, ControllerRuntime, get_law, list_laws, validate_controller
-from maglev_control.controller import LinearController
+from maglev_control.controller import LinearController, unclipped
 from maglev_control.errors import MaglevControlError
 from maglev_control.settings import SettingSpec
 from maglev_plant.errors import MaglevPlantError
@@ -37,7 +37,7 @@ from maglev_plant.ros_spin import run_nodes
 from maglev_plant.wire import WireCodec, WireFormatError
 
 MODE_OF = {"current": CoilCommand.MODE_CURRENT, "voltage": CoilCommand.MODE_VOLTAGE}
-STRUCTURAL = ("model", "params", "rate_hz")
+STRUCTURAL = ("model", "params", "rate_hz", "clip_command")
 STATUS_WIRE = WireCodec(ControllerStatus)
 
 
@@ -97,6 +97,12 @@ class ControllerNode(Node):
             "setpoint_gap_m", self._nominal_gap_m,
             ro(description="Gap set point in m; the law is re-designed at this operating point",
                floating_point_range=[FloatingPointRange(from_value=1e-5, to_value=1.0)]))
+        self.clip_command = bool(self.declare_parameter(
+            "clip_command", True,
+            ro(description="True: clip the command to the plant's amplifier limits. False: publish the law's "
+                           "(finite) output as computed and let the plant's DAC and amplifier clip it -- for a "
+                           "disturbance injected between controller and DAC (Hata 8.1.1), which the law must be "
+                           "free to cancel", read_only=True)).value)
         initial = self.declare_parameter(
             "controller", "pd", ro(description=f"Active control law, one of: {', '.join(list_laws())}")).value
         self.command_mode = MODE_OF[self.model.command_mode]
@@ -143,6 +149,8 @@ class ControllerNode(Node):
             settings = impl.make_settings(plant, {s: values[f"{law}.{s}"] for s in self._settings_of[law]})
             controller = impl.design(plant, self.dt_s, settings)
             validate_controller(plant, controller)
+            if not self.clip_command:
+                controller = unclipped(controller)
         except ControllerRejected:
             raise
         except (MaglevControlError, MaglevPlantError, KeyError, ValueError) as exc:

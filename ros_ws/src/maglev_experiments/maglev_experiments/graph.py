@@ -116,7 +116,7 @@ def build_rig(options: GraphOptions, context: Context, *, wait_for_force: bool,
             Parameter("params", value=options.params),
             Parameter("rate_hz", value=float(options.rate_hz)),
             Parameter("controller", value=options.controller),
-            *[Parameter(k, value=v if isinstance(v, str) else float(v))
+            *[Parameter(k, value=v if isinstance(v, str | bool) else float(v))
               for k, v in options.controller_settings.items()],
         ],
     )

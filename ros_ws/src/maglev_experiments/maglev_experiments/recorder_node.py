@@ -100,9 +100,10 @@ class RecorderNode(Node):
             raise ValueError("bag_dir: the recorder needs a bag directory (parameter bag_dir)")
         options = WriterOptions(chunk_size_bytes=int(chunk), flush_period_ns=round(flush * 1e9))
         self.store = maglev_typestore()
-        self.recorder = BagRecorder(path, typestore=self.store, options=options).open()
+        self.recorder: BagRecorder | None = None  # None until the bag is open (a failed open leaves it so)
         self.report: RecordingReport | None = None
         self.subscriptions_by_topic: dict[str, Any] = {}
+        self.recorder = BagRecorder(path, typestore=self.store, options=options).open()
         self.skipped: dict[str, str] = {}
         self._goals: list[dict[str, Any]] = []  # every experiment recorded into this bag, in order
         self._info_topic = self.resolve_topic_name(INFO_TOPIC)
@@ -211,7 +212,8 @@ class RecorderNode(Node):
         return self.report
 
     def destroy_node(self) -> None:
-        self.close()
+        if getattr(self, "recorder", None) is not None:  # the constructor may have failed before the bag opened
+            self.close()
         super().destroy_node()
 
 

@@ -11,8 +11,8 @@ from maglev_experiments.cli.common import CliError, emit
 from maglev_experiments.repro import PAPERS
 
 
-def repro(paper: str, out_dir: Path) -> dict[str, Any]:
-    """Run the reproduction of ``paper``; its ``run`` returns the report's summary."""
+def repro(paper: str, out_dir: Path, **options: Any) -> dict[str, Any]:
+    """Run the reproduction of ``paper``; its ``run(out_dir, **options)`` returns the report's summary."""
     try:
         module = importlib.import_module(PAPERS[paper])
     except ModuleNotFoundError as exc:
@@ -20,11 +20,17 @@ def repro(paper: str, out_dir: Path) -> dict[str, Any]:
             raise
         raise CliError(f"the {paper} reproduction is not part of this version yet") from None
     out_dir.mkdir(parents=True, exist_ok=True)
-    return dict(module.run(out_dir))
+    try:
+        return dict(module.run(out_dir, **options))
+    except TypeError as exc:
+        if options and "unexpected keyword" in str(exc):
+            raise CliError(f"{paper}: option(s) {', '.join(options)} do not apply to this paper") from None
+        raise
 
 
 def _handle(args: argparse.Namespace) -> int:
-    result = repro(args.paper, Path(args.out))
+    options = {"flights": False} if args.no_flights else {}
+    result = repro(args.paper, Path(args.out), **options)
     emit(result, args.json, lambda r: "\n".join(f"{k}: {v}" for k, v in r.items()))
     return 0
 
@@ -37,4 +43,6 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("paper", choices=sorted(PAPERS), help="which paper")
     p.add_argument("--out", default="out/repro", help="output directory (default out/repro)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--no-flights", action="store_true",
+                   help="hata1998: design and analysis only, without the plant-node flights (about 4 min)")
     p.set_defaults(handler=_handle)

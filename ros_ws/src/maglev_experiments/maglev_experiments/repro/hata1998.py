@@ -6,8 +6,10 @@ balanced-truncation reduction, ``K_mu-mix`` (D-scales from the mixed bound) and 
 design (which the thesis could not run); the ``+-1.2 mm`` variant; their robust
 stability / performance mu plots (complex and mixed, both bounds), crossover frequencies
 (Table 7.5.2) and the worst-case gain curve (Fig. 9.1). Each controller is written as a
-controller file under ``controllers/`` for the flights on the plant node (added later by
-the lead). ``report.md`` puts the thesis's numbers next to ours.
+controller file under ``controllers/``; ``K_add``, ``K_mu`` (reduced to 18), ``K_mu-mix`` and the
+D,G-K design are then flown on the ``ball_hata`` plant node through the ROS graph
+(:mod:`maglev_experiments.repro.hata_flights`: chapter 8's set points and 2.85 x weight steps,
+bags under ``bags/``). ``report.md`` puts the thesis's numbers next to ours.
 """
 
 from __future__ import annotations
@@ -70,8 +72,29 @@ def _design(problem: Any, method: str, **kw: Any) -> Any:
     return res
 
 
-def run(out_dir: Path) -> dict[str, Any]:
-    """Run the reproduction into ``out_dir``; returns the report's summary (JSON-able)."""
+FLOWN = ("K_add", "K_mu_18", "K_mu_mix", "K_dgk")  # chapter 8 flew K_add, K_mu (reduced), K_mu-mix
+
+
+def _fly_all(results: dict[str, Any], out: Path, timings: dict[str, float]) -> dict[str, Any]:
+    import sys
+
+    from maglev_experiments.repro.hata_flights import THESIS_TABLE_8_2, FlightOptions, fly
+
+    flights: dict[str, Any] = {"thesis_K_mu": THESIS_TABLE_8_2, "options": FlightOptions().__dict__}
+    for name in FLOWN:
+        t = time.perf_counter()
+        print(f"[hata1998] flying {name} on the ball_hata plant node ...", file=sys.stderr, flush=True)
+        flights[name] = fly(results[name]["file"], out / "bags" / name, name=name).to_dict()
+        timings[f"flight_{name}"] = time.perf_counter() - t
+    return flights
+
+
+def run(out_dir: Path, *, flights: bool = True) -> dict[str, Any]:
+    """Run the reproduction into ``out_dir``; returns the report's summary (JSON-able).
+
+    ``flights=False`` skips the plant-node flights (the design and analysis take about a minute,
+    the four flights about four more).
+    """
     from maglev_control.robust import (
         DGKOptions,
         crossover_frequency,
@@ -157,10 +180,10 @@ def run(out_dir: Path) -> dict[str, Any]:
     timings["worst_case"] = time.perf_counter() - t
     plot_worst_case({"K_mu": wc}, out / "figures" / "worst_case.png", title="worst-case gain (Fig. 9.1)")
     summary["worst_case"] = {"alpha": wc.alpha, "upper": wc.upper, "lower": wc.lower}
+    summary["flights"] = _fly_all(results, out, timings) if flights else {}
     timings["total"] = time.perf_counter() - t0
     summary["timings_s"] = timings
     summary["comparison"] = _comparison(results, THESIS_REFERENCE, summary["gnom"])
-    summary["flights"] = "pending: the nonlinear ball_hata plant-node flights are added by the lead"
     (out / "report.md").write_text(_report(summary), encoding="utf-8")
     summary["report"] = str(out / "report.md")
     return _plain(summary)
@@ -308,10 +331,60 @@ def _report(summary: dict[str, Any]) -> str:
         "augmented plants; the iteration keeps the best controller, which is the D-K warm start when no "
         "step improves the mixed peak.",
         "",
-        f"Flights: {summary['flights']}",
+    ]
+    lines += _flight_report(summary["flights"])
+    return "\n".join(lines)
+
+
+def _flight_report(flights: dict[str, Any]) -> list[str]:
+    """Tables 8.2.1 / 8.2.2: the thesis's K_mu on the rig next to each design on our plant node."""
+    if not flights:
+        return ["## Flights", "", "Not flown (run without flights).", ""]
+    thesis = flights["thesis_K_mu"]
+    lines = [
+        "## Flights on the ball_hata plant node (Tables 8.2.1 / 8.2.2)",
+        "",
+        "Lock-step ROS graph at 10 kHz, every topic recorded (bags/). Per set point: steady average, mean",
+        "absolute error and standard deviation over the last 0.2 s of a 0.8 s hold; peak displacement",
+        "('width') under a 2.85 x weight voltage step towards the magnet (up) and towards gravity (down),",
+        "settling time into +-0.05 mm while the step is held. mm and s. Thesis: K_mu on the real rig.",
+        "",
+        "| controller | set point | average | abs. error | std | width up | width down | settle up | settle down |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+
+    def mm(v: Any) -> str:
+        return "-" if v is None else f"{v * 1e3:.3g}"
+
+    def s_(v: Any) -> str:
+        return "-" if v is None else f"{v:.3f}"
+
+    for gap_mm, ref in thesis.items():
+        lines.append(f"| thesis K_mu | {float(gap_mm):.2f} | {ref['average_mm']} | {ref['mean_abs_error_mm']} | "
+                     f"{ref['std_mm']} | {ref['width_up_mm']} | {ref['width_down_mm']} | - | - |")
+    for name in FLOWN:
+        flight = flights.get(name)
+        if flight is None:
+            continue
+        if not flight["success"]:
+            lines.append(f"| {name} | - | failed: {flight['message']} | | | | | | |")
+            continue
+        for row in flight["rows"]:
+            lines.append(
+                f"| {name} | {row['setpoint_m'] * 1e3:.2f} | {mm(row['average_m'])} | {mm(row['mean_abs_error_m'])} | "
+                f"{mm(row['std_m'])} | {mm(row['width_up_m'])} | {mm(row['width_down_m'])} | "
+                f"{s_(row['settling_up_s'])} | {s_(row['settling_down_s'])} |")
+    lines += [
+        "",
+        "Why they differ: the simulated rig has no sensor noise and no leakage-flux change with the gap, so",
+        "our standard deviations are far below the rig's 0.014-0.018 mm and the rig's set-point errors at",
+        "4.10 mm (stronger force than modelled, Sec. 8.2) do not appear. The disturbance is the voltage whose",
+        "steady force is 2.85 weights (27.95 V), added ahead of the DAC with the controller unclipped, as in",
+        "the thesis's DSP; with the controller clipped at +-50 V itself the downward step leaves 2.4 V of",
+        "headroom and drops the ball (tests/maglev_experiments/test_hata_flights.py).",
         "",
     ]
-    return "\n".join(lines)
+    return lines
 
 
 def _plain(obj: Any) -> Any:

@@ -215,7 +215,8 @@ class PlantModel(abc.ABC):
         return kn.sense(self._state(x), self._flat)
 
     def actuate(self, command: ArrayLike, offset: ArrayLike | None = None) -> tuple[FloatArray, BoolArray]:
-        """Applied command (m,) after the DAC, the analogue ``offset`` and the limits, and
+        """Applied command (m,): ``command + offset`` (a disturbance added ahead of the DAC) after the
+        DAC and the limits, and
         ``saturated`` flags. ``+-inf`` commands saturate; NaN raises."""
         cmd = self._inputs(command, "command", allow_inf=True)
         off = np.zeros(self.n_inputs) if offset is None else self._inputs(offset, "offset")

@@ -128,9 +128,11 @@ def sense(x: np.ndarray, params: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def actuate(command: np.ndarray, offset: np.ndarray, params: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """DAC + amplifier: ``(applied (m,), saturated (m,) bool)``.
 
-    ``command`` is quantised by the DAC (``P_DAC_BITS``, ``P_DAC_SPAN``), the analogue
-    ``offset`` (amplifier bias, not quantised) is added and the sum clipped to
-    ``[P_CMD_MIN, P_CMD_MAX]``. ``saturated`` is True where a DAC code or the limit clipped.
+    ``offset`` is a disturbance added to ``command`` ahead of the DAC, where both papers inject
+    theirs (in the controller's DSP: Hata 8.1.1 on the input voltage, Hasegawa 6.3 on the control
+    currents), so the sum is quantised by the DAC (``P_DAC_BITS``, ``P_DAC_SPAN``) and clipped to
+    ``[P_CMD_MIN, P_CMD_MAX]``: a controller that is not itself clipped can cancel a step as large
+    as the amplifier allows. ``saturated`` is True where a DAC code or the limit clipped.
     A NaN command or offset is a fault: the output is 0 clipped into the limits, flagged.
     """
     m = command.size
@@ -141,8 +143,7 @@ def actuate(command: np.ndarray, offset: np.ndarray, params: np.ndarray) -> tupl
             value = 0.0
             saturated[j] = True
         else:
-            value, clipped = quantise(command[j], params[P_DAC_BITS], params[P_DAC_SPAN])
-            value += offset[j]
+            value, clipped = quantise(command[j] + offset[j], params[P_DAC_BITS], params[P_DAC_SPAN])
             saturated[j] = clipped
         if value < params[P_CMD_MIN]:
             value = params[P_CMD_MIN]
