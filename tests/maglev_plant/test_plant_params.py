@@ -34,7 +34,7 @@ def _shipped(set_name: str) -> dict:
 
 
 def test_registry_lists_models_and_sets():
-    assert list_models() == ["ball_hata", "ball_inoue"]
+    assert list_models() == ["ball_hata", "ball_inoue", "plate_hasegawa"]
     assert list_parameter_sets("ball_inoue") == ["inoue2004_experiment", "inoue2004_theory"]
     assert list_parameter_sets("ball_hata") == ["hata1998"]
     with pytest.raises(UnknownModelError, match="no plant model 'ball_nope'"):

@@ -39,13 +39,14 @@ __all__ = [
     "load_parameter_set",
     "parameter_set_path",
     "quantity",
+    "sequence",
     "validate_fields",
 ]
 
 PARAMETER_DIR = Path(__file__).resolve().parent / "params"
 """Directory of the parameter sets shipped with the package."""
 
-Kind = Literal["finite", "positive", "nonnegative", "count", "choice"]
+Kind = Literal["finite", "positive", "nonnegative", "count", "choice", "sequence"]
 _FILE_KEYS = frozenset({"model", "name", "source", "notes", "parameters"})
 _REQUIRED_FILE_KEYS = ("model", "name", "source", "parameters")
 _MAX_BITS = 32
@@ -67,6 +68,13 @@ def choice(*options: str, doc: str = "") -> Any:
     return dataclasses.field(metadata={"kind": "choice", "unit": "", "doc": doc, "choices": options})
 
 
+def sequence(unit: str, kind: Kind = "finite", doc: str = "", maximum: int = _MAX_BITS) -> Any:
+    """Declare a field holding a non-empty list of numbers in ``unit``, each checked as a
+    :func:`quantity` of ``kind`` (or a :func:`count` up to ``maximum``); stored as a tuple."""
+    meta = {"kind": "sequence", "item_kind": kind, "unit": unit, "doc": doc, "maximum": maximum}
+    return dataclasses.field(metadata=meta)
+
+
 def _is_real(value: object) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
@@ -74,6 +82,11 @@ def _is_real(value: object) -> bool:
 def _check_field(name: str, value: object, meta: Mapping[str, Any]) -> object:
     """Return ``value`` normalised (float, int or str) or raise ParameterError(name)."""
     kind = meta.get("kind", "finite")
+    if kind == "sequence":
+        if not isinstance(value, (list, tuple)) or not value:
+            raise ParameterError(name, f"must be a non-empty list of numbers, not {value!r}")
+        item_meta = {**meta, "kind": meta["item_kind"]}
+        return tuple(_check_field(f"{name}[{i}]", item, item_meta) for i, item in enumerate(value))
     if kind == "choice":
         options = meta["choices"]
         if not isinstance(value, str) or value not in options:
