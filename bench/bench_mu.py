@@ -27,18 +27,23 @@ from maglev_control.robust.mussv import worst_direction
 
 
 def _bounds(m: np.ndarray, s: BlockStructure, repeat: int) -> dict[str, float]:
-    tu, tl = [], []
+    tu, tl, tl_all = [], [], []
     for _ in range(repeat):
         t = time.perf_counter()
         ub = mu_upper_bound(m, s)
         tu.append(time.perf_counter() - t)
-        t = time.perf_counter()
-        lb = mu_lower_bound(m, s, LowerBoundOptions(), start_w=worst_direction(ub, m))
+        t = time.perf_counter()  # baseline: every start at every frequency
+        lb_all = mu_lower_bound(m, s, LowerBoundOptions(), start_w=worst_direction(ub, m))
+        tl_all.append(time.perf_counter() - t)
+        t = time.perf_counter()  # frequencies where the bounds already meet skip further starts
+        lb = mu_lower_bound(m, s, LowerBoundOptions(), start_w=worst_direction(ub, m), upper=ub.upper)
         tl.append(time.perf_counter() - t)
     gap = np.where(ub.upper > 0, (ub.upper - lb.lower) / np.where(ub.upper > 0, ub.upper, 1), 0.0)
     return {
         "upper_s": min(tu),
         "lower_s": min(tl),
+        "lower_every_start_s": min(tl_all),
+        "lower_loss_vs_every_start": float(np.max(lb_all.lower - lb.lower)),
         "total_s": min(tu) + min(tl),
         "max_gap": float(gap.max()),
         "median_gap": float(np.median(gap)),
@@ -70,7 +75,9 @@ def main() -> None:
             f"Hata closed loop, {label}, 200 freqs: upper {r['upper_s']:.3f} s + "
             f"lower {r['lower_s']:.3f} s = "
             f"{r['total_s']:.3f} s; peaks {r['peak_upper']:.4f} / {r['peak_lower']:.4f}; gap max "
-            f"{r['max_gap']:.3g}, median {r['median_gap']:.2g}"
+            f"{r['max_gap']:.3g}, median {r['median_gap']:.2g}; lower with every start at every frequency "
+            f"{r['lower_every_start_s']:.3f} s (x{r['lower_every_start_s'] / r['lower_s']:.2f}), "
+            f"bound lost by skipping {r['lower_loss_vs_every_start']:.2g}"
         )
     rng = np.random.default_rng(0)
     mr = rng.normal(size=(200, 5, 5)) + 1j * rng.normal(size=(200, 5, 5))

@@ -86,6 +86,6 @@ def test_existing_bag_is_refused_with_its_path(ros_context, tmp_path) -> None:
     from maglev_experiments.recorder_node import RecorderNode
 
     (tmp_path / "taken").mkdir()
-    with pytest.raises(BagFormatError, match="taken.*exists already"):
+    with pytest.raises(BagFormatError, match=r"taken.*exists already"):
         RecorderNode(bag_dir=tmp_path / "taken", context=ros_context)
     ros_context.try_shutdown()  # destroys the half-built node: must not raise (it used to hide the error)

@@ -30,17 +30,24 @@ from maglev_control.robust.errors import OptionError
 
 @dataclass(frozen=True)
 class LowerBoundOptions:
-    """Options of ``mu_lower_bound``: iteration counts and the seed of the random starts."""
+    """Options of ``mu_lower_bound``: iteration counts and the seed of the random starts.
+
+    ``tight_rtol``: given the upper bound, a frequency whose certified lower bound is within
+    this relative distance of it gets no further mixed-stage starts (it cannot improve by more).
+    """
 
     power_iter: int = 60
     random_starts: int = 3
     mixed_iter: int = 40
     seed: int = 0
+    tight_rtol: float = 1e-4
 
     def __post_init__(self) -> None:
         for name in ("power_iter", "mixed_iter"):
             if getattr(self, name) < 1:
                 raise OptionError(name, f"must be >= 1, got {getattr(self, name)}")
+        if not 0.0 <= self.tight_rtol < 1.0:
+            raise OptionError("tight_rtol", f"must be in [0, 1), got {self.tight_rtol}")
         if self.random_starts < 0:
             raise OptionError("random_starts", f"must be >= 0, got {self.random_starts}")
 
@@ -252,8 +259,14 @@ def _mixed_lower(
     lam: np.ndarray,
     rng: np.random.Generator,
     opts: LowerBoundOptions,
+    upper: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Best certified mixed lower bound over several starts of ``_mixed_stage``."""
+    """Best certified mixed lower bound over several starts of ``_mixed_stage``.
+
+    With ``upper`` (F,), each start runs only at the frequencies not yet within
+    ``opts.tight_rtol`` of it; the random numbers are drawn for every frequency all the same,
+    so the result at a frequency does not depend on which others were still open.
+    """
     f = m.shape[0]
     qr = q * np.exp(-1j * np.angle(lam))[:, None, None]
     real = [
@@ -290,10 +303,15 @@ def _mixed_lower(
         lower[better], qbest[better] = lb[better], q_c[better]
         runs.append((q_c, np.zeros_like(sval), np.zeros((f, ncplx))))
     for q0, s0, p0 in runs:
-        est, qb = _mixed_stage(m, structure, q0, s0, p0, opts.mixed_iter)
-        lb = _certify(m, qb, est)
-        better = lb > lower
-        lower[better], qbest[better] = lb[better], qb[better]
+        open_ = np.ones(f, dtype=bool) if upper is None else lower < (1.0 - opts.tight_rtol) * upper
+        if not open_.any():
+            break
+        sub = m[open_]
+        est, qb = _mixed_stage(sub, structure, q0[open_], s0[open_], p0[open_], opts.mixed_iter)
+        lb = _certify(sub, qb, est)
+        idx = np.flatnonzero(open_)
+        better = lb > lower[idx]
+        lower[idx[better]], qbest[idx[better]] = lb[better], qb[better]
     return lower, qbest
 
 
@@ -312,11 +330,14 @@ def mu_lower_bound(
     options: LowerBoundOptions | None = None,
     *,
     start_w: np.ndarray | None = None,
+    upper: np.ndarray | None = None,
 ) -> LowerBound:
     """Lower bound of mu for ``m`` (``(n_z, n_w)`` or ``(F, n_z, n_w)``) per frequency.
 
     ``start_w`` (F, n_w), e.g. the top eigenvector of the scaled upper-bound matrix mapped
     back to ``w`` coordinates, seeds the power iteration besides the random starts.
+    ``upper`` (F,), a known upper bound, lets frequencies where the bounds already meet skip
+    the remaining mixed-stage starts (see ``LowerBoundOptions.tight_rtol``).
     """
     opts = options or LowerBoundOptions()
     m = structure.check_matrix(m)
@@ -342,7 +363,8 @@ def mu_lower_bound(
         delta = q * (rot / np.where(rho > 0, rho, 1.0))[:, None, None]
         delta[rho <= 0] = 0.0
     else:
-        lower, qbest = _mixed_lower(m, structure, q, lam, rng, opts)
+        up = None if upper is None else np.asarray(upper, dtype=float).reshape(f)
+        lower, qbest = _mixed_lower(m, structure, q, lam, rng, opts, up)
         delta = qbest / np.where(lower > 0, lower, 1.0)[:, None, None]
         delta[lower <= 0] = 0.0
     eye = np.eye(structure.n_z)

@@ -150,7 +150,7 @@ def mu_bounds(
     lb = None
     lower = np.zeros_like(ub.upper)
     if opts.lower is not None:
-        lb = mu_lower_bound(mm, structure, opts.lower, start_w=worst_direction(ub, mm))
+        lb = mu_lower_bound(mm, structure, opts.lower, start_w=worst_direction(ub, mm), upper=ub.upper)
         lower = lb.lower
     return MuBounds(
         upper=ub.upper, lower=lower, structure=structure, scalings=ub, perturbation=lb, freq_rad_s=freq
