@@ -103,4 +103,7 @@ def get_problem(name: str) -> MuProblem:
 
 
 def _load_builtin() -> None:
-    from maglev_control.robust import hata1998  # noqa: F401  (registers the Hata problems)
+    from maglev_control.robust import (
+        hasegawa2006,  # noqa: F401  (registers the Hasegawa plate problem)
+        hata1998,  # noqa: F401  (registers the Hata problems)
+    )

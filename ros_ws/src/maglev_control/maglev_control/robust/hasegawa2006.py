@@ -1,0 +1,393 @@
+"""Hasegawa et al. (2006) thin steel plate: the mu problem (eqs. 10-14) and its controller file.
+
+Problem ``hasegawa2006`` (registered in ``maglev_control.robust.problems``):
+
+* plant: ``maglev_plant`` model ``plate_hasegawa`` at h = 0.3 mm (15 states ``[xi, xi', i]``,
+  eq. 7), with the independent current loop of section 5 closed, ``v = v_mu - k_i i`` per pair
+  (``k_i`` = ``current_gain_v_per_a``, default 4 R = 82.4 V/A: the coil pole moves from
+  ``-R / L_pair`` ~ -46 rad/s to ~ -230 rad/s, beyond the unstable plate poles at 37..67 rad/s,
+  while a 0.2 A current error still needs only 16 V of the +-30 V amplifier's ~16 V headroom);
+* measurement: the modal coordinates ``y = Phi_s^-1 gaps`` (eq. 8, m sqrt(kg)), scaled by
+  ``output_scale`` (default 1e3: mm sqrt(kg)) so the H-infinity step is well conditioned;
+  inputs stay in V; the saved file undoes the scaling;
+* generalized plant, eq. (10): ``z = Wza (d + v)``, ``e = Wzm (w + P (d + v))``,
+  ``y = w + P (d + v)`` -- eq. (10) prints ``Wzm`` in the (1, 3) entry; with ``z`` the input of
+  the additive uncertainty ``P_f - P = Delta Wza`` (13) it must be ``Wza``, as the (1, 2) entry;
+* weights exactly as printed (section 6): ``Wzm`` (11) on the modal errors, ``Wza`` (12) on the
+  pair-voltage channels; structure ``diag(Delta 5x5, Delta_perf 5x5)`` = ``"f5x5 f5x5"``.
+
+``uncertainty_check`` verifies (14) ``|P_h - P_0.3| <= |Wza|`` over a thickness sweep
+0.3 -> 0.15 mm, where ``P_h`` is the thinner plate seen through the 0.3 mm sensor matrix and the
+same current loop. ``export_controller`` folds ``Phi_s^-1``, the scaling and the current loop
+into one controller ``[gaps (m), currents (A)] -> pair voltages (V)`` for the ``mu`` law.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import control as ct
+import numpy as np
+
+from maglev_control.robust.blocks import BlockStructure
+from maglev_control.robust.errors import OptionError
+from maglev_control.robust.problems import MuProblem, register_problem
+from maglev_control.robust.systems import freq_grid, freqresp
+
+N_PAIRS = 5
+DESIGN_THICKNESS_M = 0.3e-3
+#: section 6: h varied from 0.3 mm to 0.15 mm for the additive uncertainty
+SWEEP_THICKNESS_M = (0.3e-3, 0.27e-3, 0.24e-3, 0.21e-3, 0.18e-3, 0.165e-3, 0.15e-3)
+#: published results (section 6.2, Figs. 9-10): settling after the impulse
+PAPER_REFERENCE = {
+    "mu.settling_0.3mm_s": 1.4,
+    "lqr.settling_0.3mm_s": 1.6,
+    "mu.settling_0.18mm_s": 1.6,
+    "lqr.settling_0.18mm_s": 4.7,
+    "dk_iterations": 4,
+}
+
+
+def _tf(num: list[float], den: list[float]) -> ct.TransferFunction:
+    return ct.tf(num, den)
+
+
+def wzm() -> list[ct.TransferFunction]:
+    """Eq. (11) / section 6: ``Wzm1..4 = (7500 s + 100)/(500 s + 1)``, ``Wzm5 = (56400 s + 384)/(380 s + 1)``."""
+    return [_tf([7500.0, 100.0], [500.0, 1.0])] * 4 + [_tf([56400.0, 384.0], [380.0, 1.0])]
+
+
+def wza() -> list[ct.TransferFunction]:
+    """Eq. (12) / section 6: ``Wza1..4 = (2e-4 s + 1)/(2e-4 s + 1e4)``, ``Wza5 = (5e-4 s + 3)/(0.025 s + 4400)``."""
+    return [_tf([2e-4, 1.0], [2e-4, 1e4])] * 4 + [_tf([5e-4, 3.0], [0.025, 4400.0])]
+
+
+def _diag(tfs: list[ct.TransferFunction]) -> ct.StateSpace:
+    parts = [ct.ss(t) for t in tfs]
+    return ct.append(*parts)
+
+
+@dataclass(frozen=True)
+class PlateMuOptions:
+    """Options of the ``hasegawa2006`` problem (SI; see the module docstring).
+
+    ``sweep_thickness_m`` (>= 6 values, the first the design thickness) builds the (14) check;
+    ``freq_rad_s`` is the analysis / D-K grid.
+    """
+
+    thickness_m: float = DESIGN_THICKNESS_M
+    current_gain_v_per_a: float = 4 * 20.6
+    output_scale: float = 1e3
+    sweep_thickness_m: tuple[float, ...] = SWEEP_THICKNESS_M
+    freq_rad_s: np.ndarray = field(default_factory=lambda: freq_grid(1e-1, 1e5, 100))
+
+    def __post_init__(self) -> None:
+        if not 0.1e-3 <= self.thickness_m <= 0.5e-3:
+            raise OptionError("thickness_m", f"must lie in [0.1, 0.5] mm, got {self.thickness_m} m")
+        if not (np.isfinite(self.current_gain_v_per_a) and self.current_gain_v_per_a >= 0):
+            raise OptionError("current_gain_v_per_a", f"must be >= 0, got {self.current_gain_v_per_a}")
+        if not (np.isfinite(self.output_scale) and self.output_scale > 0):
+            raise OptionError("output_scale", f"must be positive, got {self.output_scale}")
+        if len(self.sweep_thickness_m) < 6:
+            raise OptionError("sweep_thickness_m", f"needs >= 6 thicknesses, got {len(self.sweep_thickness_m)}")
+
+
+def _model(thickness_m: float) -> Any:
+    from maglev_plant.models import load_model
+
+    return load_model("plate_hasegawa", overrides={"thickness_m": thickness_m})
+
+
+def full_plant(thickness_m: float) -> tuple[ct.StateSpace, Any]:
+    """``(G, LinearModel)``: pair voltages (V) -> [5 gaps (m), 5 currents (A)] at ``thickness_m``."""
+    lin = _model(thickness_m).linearize()
+    return ct.ss(lin.A, lin.B, lin.C, lin.D), lin
+
+
+def sensor_inverse(thickness_m: float = DESIGN_THICKNESS_M) -> np.ndarray:
+    """``Phi_s^-1`` (5, 5): gaps (m) -> modal coordinates (m sqrt(kg)) of the ``thickness_m`` plate."""
+    return np.linalg.inv(_model(thickness_m).sensor_shapes[:, :N_PAIRS])
+
+
+def current_loop_plant(thickness_m: float, options: PlateMuOptions) -> ct.StateSpace:
+    """``P``: ``v_mu`` (V) -> scaled modal estimate ``output_scale Phi_s(0.3)^-1 gaps`` with the
+    current loop ``v = v_mu - k_i i`` closed, for a plate of ``thickness_m``."""
+    g, _ = full_plant(thickness_m)
+    ki = options.current_gain_v_per_a
+    a = g.A - ki * g.B @ g.C[N_PAIRS:]
+    out = options.output_scale * sensor_inverse(options.thickness_m) @ g.C[:N_PAIRS]
+    return ct.ss(a, g.B, out, np.zeros((N_PAIRS, N_PAIRS)))
+
+
+def generalized_plant(p: ct.StateSpace, options: PlateMuOptions) -> ct.StateSpace:
+    """Eq. (10) on the scaled plant: inputs ``[w (5), d (5), v (5)]``, outputs ``[z, e, y]`` (5 each).
+
+    States ``[x_P, x_Wza, x_Wzm]``; ``u = d + v``, ``y = w + P u``, ``z = Wza u``, ``e = Wzm y``.
+    ``y`` is in scaled units, so ``Wzm`` is divided by ``output_scale`` to weigh the SI modes.
+    """
+    wa = _diag(wza())
+    wm = _diag(wzm()) * (1.0 / options.output_scale)
+    n, na, nm = p.nstates, wa.nstates, wm.nstates
+    i5, o5 = np.eye(N_PAIRS), np.zeros((N_PAIRS, N_PAIRS))
+    a = np.block([
+        [p.A, np.zeros((n, na)), np.zeros((n, nm))],
+        [np.zeros((na, n)), wa.A, np.zeros((na, nm))],
+        [wm.B @ p.C, np.zeros((nm, na)), wm.A],
+    ])
+    b = np.block([
+        [np.zeros((n, N_PAIRS)), p.B, p.B],
+        [np.zeros((na, N_PAIRS)), wa.B, wa.B],
+        [wm.B, np.zeros((nm, N_PAIRS)), np.zeros((nm, N_PAIRS))],
+    ])
+    c = np.block([
+        [np.zeros((N_PAIRS, n)), wa.C, np.zeros((N_PAIRS, nm))],
+        [wm.D @ p.C, np.zeros((N_PAIRS, na)), wm.C],
+        [p.C, np.zeros((N_PAIRS, na)), np.zeros((N_PAIRS, nm))],
+    ])
+    d = np.block([[o5, wa.D, wa.D], [wm.D, o5, o5], [i5, o5, o5]])
+    return ct.ss(a, b, c, d)
+
+
+@dataclass(frozen=True)
+class CoverCheck:
+    """Eq. (14) at one thickness: ``entry_ratio`` = max over frequency and (i, j) of
+    ``|P_h - P_0.3|_ij / |Wza_j|``, ``sigma_ratio`` = max of ``sigma_max((P_h - P_0.3) Wza^-1)``
+    (the condition for a full ``Delta``); it holds if both are <= 1."""
+
+    thickness_m: float
+    entry_ratio: float
+    sigma_ratio: float
+    worst_freq_rad_s: float
+
+    @property
+    def holds(self) -> bool:
+        return self.entry_ratio <= 1.0 and self.sigma_ratio <= 1.0
+
+
+def uncertainty_check(options: PlateMuOptions | None = None) -> list[CoverCheck]:
+    """Eq. (14) for every thickness of ``sweep_thickness_m`` after the first, on ``freq_rad_s``."""
+    opts = options or PlateMuOptions()
+    w = opts.freq_rad_s
+    p0 = freqresp(current_loop_plant(opts.thickness_m, opts), w)
+    wa = np.stack([freqresp(ct.ss(t), w)[:, 0, 0] for t in wza()], axis=1)  # (F, 5)
+    out = []
+    for h in opts.sweep_thickness_m[1:]:
+        dp = (freqresp(current_loop_plant(h, opts), w) - p0) / opts.output_scale
+        scaled = dp / wa[:, None, :]
+        sig = np.linalg.svd(scaled, compute_uv=False)[:, 0]
+        out.append(CoverCheck(h, float(np.abs(scaled).max()), float(sig.max()), float(w[np.argmax(sig)])))
+    return out
+
+
+def hasegawa_operating_point(options: PlateMuOptions, lin: Any) -> dict[str, float]:
+    """Operating point (SI, names with units) of the linearisation ``lin`` of the design plate."""
+    op = {"gap_m": float(lin.y_eq[0]), "thickness_m": options.thickness_m,
+          "current_gain_v_per_a": options.current_gain_v_per_a, "output_scale": options.output_scale}
+    op.update({f"current_{c}_a": float(lin.y_eq[N_PAIRS + c]) for c in range(N_PAIRS)})
+    op.update({f"voltage_{c}_v": float(lin.u_eq[c]) for c in range(N_PAIRS)})
+    return op
+
+
+def hasegawa_problem(options: PlateMuOptions | None = None) -> MuProblem:
+    """``hasegawa2006``: eq. (10) with Wzm (11), Wza (12); structure ``f5x5 f5x5``."""
+    opts = options or PlateMuOptions()
+    p = current_loop_plant(opts.thickness_m, opts)
+    gen = generalized_plant(p, opts)
+    op = hasegawa_operating_point(opts, full_plant(opts.thickness_m)[1])
+    return MuProblem(
+        "hasegawa2006", gen, BlockStructure.from_spec("f5x5 f5x5"), N_PAIRS, N_PAIRS, opts.freq_rad_s, p, op,
+        "plate_hasegawa", "hasegawa2006",
+        "Hasegawa et al. (2006) eq. (10), Wzm (11), Wza (12), additive uncertainty h 0.3..0.15 mm (13)-(14)",
+        dict(PAPER_REFERENCE),
+    )
+
+
+register_problem("hasegawa2006", hasegawa_problem)
+
+
+def export_controller(k: ct.StateSpace, options: PlateMuOptions | None = None) -> ct.StateSpace:
+    """The node's controller ``[gaps (5, m), currents (5, A)] -> pair voltages (5, V)``:
+    ``v = K(s) (output_scale Phi_s^-1 gaps) - k_i i`` (``k``: scaled modes -> V, ``u = K y``)."""
+    opts = options or PlateMuOptions()
+    to_y = opts.output_scale * sensor_inverse(opts.thickness_m)
+    b = np.hstack([k.B @ to_y, np.zeros((k.nstates, N_PAIRS))])
+    d = np.hstack([k.D @ to_y, -opts.current_gain_v_per_a * np.eye(N_PAIRS)])
+    return ct.ss(k.A, b, k.C, d)
+
+
+def loop_poles(k_file: ct.StateSpace, thickness_m: float, dt_s: float | None = None) -> np.ndarray:
+    """Closed-loop poles of the exported controller on the linear plate of ``thickness_m``:
+    continuous (rad/s), or with ``dt_s`` the sampled loop (ZOH plate, bilinear controller; z)."""
+    g, _ = full_plant(thickness_m)
+    if dt_s is None:
+        return ct.poles(ct.feedback(g, k_file, sign=1))
+    return ct.poles(ct.feedback(ct.c2d(g, dt_s, "zoh"), ct.c2d(k_file, dt_s, "bilinear"), sign=1))
+
+
+def _loops_stable(k_file: ct.StateSpace, thickness_m: tuple[float, ...], dt_s: float) -> bool:
+    return all(np.max(loop_poles(k_file, h).real) < 0 and np.max(np.abs(loop_poles(k_file, h, dt_s))) < 1
+               for h in thickness_m)
+
+
+def save_plate_controller(
+    path: str | Path, k: ct.StateSpace, options: PlateMuOptions | None = None, design: dict[str, Any] | None = None
+) -> Path:
+    """Write ``export_controller(k)`` as a ``mu`` controller file for ``controller: mu`` on the plate."""
+    from maglev_control.robust.controller_file import save_controller_file
+
+    opts = options or PlateMuOptions()
+    g, lin = full_plant(opts.thickness_m)
+    op = hasegawa_operating_point(opts, lin)
+    return save_controller_file(
+        path, export_controller(k, opts), g, kind="mu", input_names=tuple(lin.output_names),
+        output_names=tuple(lin.input_names), operating_point=op,
+        plant_info={"model": "plate_hasegawa", "parameter_set": "hasegawa2006"}, design=design or {},
+    )
+
+
+@dataclass(frozen=True)
+class PlateMuDesign:
+    """Outcome of ``design_plate_mu``: the scaled mu controller (full and reduced), its checks."""
+
+    success: bool
+    message: str
+    controller: ct.StateSpace | None
+    full_order: int
+    order: int
+    history: tuple[Any, ...]
+    rs_peak: float
+    rp_peak: float
+    path: Path | None
+
+
+def design_plate_mu(
+    path: str | Path | None = None,
+    *,
+    options: PlateMuOptions | None = None,
+    max_iter: int = 4,
+    check_thickness_m: tuple[float, ...] = (0.3e-3, 0.18e-3),
+    rate_hz: float = 1000.0,
+) -> PlateMuDesign:
+    """D-K (``max_iter`` iterations, the paper's 4), then the lowest balanced-truncation order that
+    keeps the nominal loop stable, RS and RP mu peaks below 1 and the linear loops at
+    ``check_thickness_m`` stable, continuous and sampled at ``rate_hz``; writes the controller
+    file to ``path`` if given."""
+    from maglev_control.robust.analysis import analyze
+    from maglev_control.robust.dk import DKOptions, dk_iteration
+    from maglev_control.robust.reduce import reduce_controller
+
+    opts = options or PlateMuOptions()
+    prob = hasegawa_problem(opts)
+    res = dk_iteration(prob, DKOptions(max_iter=max_iter, patience=max_iter))
+    if not res.success or res.controller is None:
+        return PlateMuDesign(False, res.message, None, 0, 0, res.history, np.inf, np.inf, None)
+    k = res.controller
+    chosen, full = None, analyze(prob, k)
+    for order in range(1, k.nstates):
+        red = reduce_controller(prob, k, order)
+        if not (red.nominal_stable and red.analysis is not None):
+            continue
+        if red.analysis.rs.upper_peak < 1 and red.analysis.rp.upper_peak < 1 and _loops_stable(
+            export_controller(red.controller, opts), check_thickness_m, 1.0 / rate_hz
+        ):
+            chosen = red
+            break
+    kr, rs, rp = (k, full.rs.upper_peak, full.rp.upper_peak) if chosen is None else (
+        chosen.controller, chosen.analysis.rs.upper_peak, chosen.analysis.rp.upper_peak)
+    message = f"{res.message}; order {k.nstates} -> {kr.nstates}, RS peak {rs:.4g}, RP peak {rp:.4g}"
+    out = None
+    if path is not None:
+        design = {"problem": prob.name, "method": "dk", "message": message, "order": int(kr.nstates),
+                  "full_order": int(k.nstates), "peak_mu_design": res.peak_mu, "rs_peak": rs, "rp_peak": rp,
+                  "history": [vars(h) for h in res.history], "reference": prob.description}
+        out = save_plate_controller(path, kr, opts, design)
+    return PlateMuDesign(True, message, kr, int(k.nstates), int(kr.nstates), res.history, rs, rp, out)
+
+
+# -- LQR comparison (section 6.2) -------------------------------------------------------------------
+def noise_std_m(plant: Any, controller: Any, *, gap_noise_m: float, current_noise_a: float,
+                force_noise_n: float = 0.0, output: int = N_PAIRS - 1) -> float:
+    """Steady-state std (m) of the true gap ``output`` (default 4: the plate centre, pair No. 5)
+    of the sampled linear loop ``plant`` (LinearModel) + ``controller`` (LinearController) under
+    white sensor noise (std per sample, m on the gaps, A on the currents) and a white external
+    force ``force_noise_n`` (N, held per sample, through ``plant.E``); inf if unstable."""
+    from scipy.linalg import solve_discrete_lyapunov
+
+    from maglev_control.plant_info import name_kind, zoh
+
+    phi, gam, gam_e = zoh(plant, controller.dt_s)
+    ad, byd, bud, cd, dd = controller.Ad, controller.Byd, controller.Bud, controller.Cd, controller.Dd
+    c = plant.C
+    acl = np.block([[phi + gam @ dd @ c, gam @ cd], [(byd + bud @ dd) @ c, ad + bud @ cd]])
+    bn = np.vstack([gam @ dd, byd + bud @ dd])
+    if np.max(np.abs(np.linalg.eigvals(acl))) >= 1:
+        return float("inf")
+    var = [current_noise_a**2 if name_kind(n) == "current" else gap_noise_m**2 for n in plant.output_names]
+    bf = np.vstack([gam_e, np.zeros((ad.shape[0], gam_e.shape[1]))])
+    sigma = solve_discrete_lyapunov(acl, bn @ np.diag(var) @ bn.T + force_noise_n**2 * bf @ bf.T)
+    row = np.concatenate([c[output], np.zeros(ad.shape[0])])
+    return float(np.sqrt(max(row @ sigma @ row, 0.0)))
+
+
+@dataclass(frozen=True)
+class LqrTuning:
+    """Outcome of ``tune_lqr_to_match_std``: the command weight ``r`` (1/V^2) and both stds (m)."""
+
+    success: bool
+    message: str
+    r: float
+    std_lqr_m: float
+    std_target_m: float
+    iterations: int
+
+
+def tune_lqr_to_match_std(
+    plant: Any,
+    target: Any,
+    *,
+    rate_hz: float = 1000.0,
+    base_settings: dict[str, object] | None = None,
+    gap_noise_m: float = 1e-6,
+    current_noise_a: float = 1e-4,
+    force_noise_n: float = 0.0,
+    r_bounds: tuple[float, float] = (1e-12, 1e3),
+    rel_tol: float = 1e-3,
+    max_iter: int = 60,
+) -> LqrTuning:
+    """Bisection on ``log r`` (LQR ``R = r I``, ``Q = I`` unless ``base_settings`` says otherwise) so
+    that the plate-centre std of the LQR loop equals that of ``target`` (a LinearController, e.g.
+    the mu file law) on ``plant`` (the 0.3 mm LinearModel) under the same sensor noise."""
+    from maglev_control.registry import get_law
+
+    if not (0 < r_bounds[0] < r_bounds[1]):
+        raise OptionError("r_bounds", f"need 0 < lo < hi, got {r_bounds}")
+    if not 0 < rel_tol < 1:
+        raise OptionError("rel_tol", f"must be in (0, 1), got {rel_tol}")
+    law = get_law("lqr")
+    base = {"q_gap": 1.0, "q_velocity": 1.0, "q_current": 1.0, **(base_settings or {})}
+    noise = {"gap_noise_m": gap_noise_m, "current_noise_a": current_noise_a, "force_noise_n": force_noise_n}
+    want = noise_std_m(plant, target, **noise)
+
+    def std(r: float) -> float:
+        ctrl = law.design(plant, 1.0 / rate_hz, law.make_settings(plant, {**base, "r": r}))
+        return noise_std_m(plant, ctrl, **noise)
+
+    lo, hi = np.log(r_bounds[0]), np.log(r_bounds[1])
+    f_lo, f_hi = std(np.exp(lo)) - want, std(np.exp(hi)) - want
+    if np.sign(f_lo) == np.sign(f_hi):
+        r_best = float(np.exp(lo if abs(f_lo) < abs(f_hi) else hi))
+        return LqrTuning(False, f"std - target has one sign on r_bounds ({f_lo:.3g}, {f_hi:.3g} m)",
+                         r_best, std(r_best), want, 0)
+    for it in range(1, max_iter + 1):
+        mid = 0.5 * (lo + hi)
+        f_mid = std(np.exp(mid)) - want
+        if abs(f_mid) <= rel_tol * want or hi - lo < 1e-9:
+            return LqrTuning(True, f"converged in {it} steps", float(np.exp(mid)), f_mid + want, want, it)
+        if np.sign(f_mid) == np.sign(f_lo):
+            lo, f_lo = mid, f_mid
+        else:
+            hi = mid
+    r = float(np.exp(0.5 * (lo + hi)))
+    return LqrTuning(False, f"no convergence in {max_iter} steps", r, std(r), want, max_iter)
