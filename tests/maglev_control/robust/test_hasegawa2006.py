@@ -90,3 +90,16 @@ def test_wrong_dimension_file_rejected(tmp_path):
                          operating_point={"gap_m": 5e-3})
     with pytest.raises(LawDesignError, match="1 commands, the plant takes 5"):
         design(load_model("plate_hasegawa"), "mu", 1000.0, {"controller_file": str(path)})
+
+
+def test_generic_design_command_writes_a_plate_file(tmp_path) -> None:
+    # `maglev mu design hasegawa2006 --method dk --out F`: the problem's own export writes the 10-input file
+    from maglev_control.robust.synthesis import design_controller_file
+    from maglev_experiments.runner import design
+    from maglev_plant.models import load_model
+
+    path = tmp_path / "plate.npz"
+    summary = design_controller_file("hasegawa2006", "dk", path, max_iter=1)
+    assert summary["success"], summary
+    controller = design(load_model("plate_hasegawa"), "mu", 1000.0, {"controller_file": str(path)})
+    assert controller.n_inputs == 5 and controller.n_outputs == 10

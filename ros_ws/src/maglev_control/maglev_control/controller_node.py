@@ -80,15 +80,22 @@ class ControllerNode(Node):
                                   floating_point_range=[FloatingPointRange(from_value=1.0, to_value=1e6)])).value
         self.dt_s = 1.0 / self.rate_hz
         self.model = load_model(model_name, params or None)
-        self._nominal_gap_m = float(self.model.equilibrium()[0][0])
+        self._nominal_gap_m = float(self.model.gaps_m(self.model.equilibrium()[0])[0])
         self._linear_cache: dict[float, LinearModel] = {}
 
         # One parameter per setting of every registered law: "<law>.<setting>".
         nominal = self._linear(self._nominal_gap_m)
         self._settings_of: dict[str, list[str]] = {}
+        self._unavailable: dict[str, str] = {}  # law -> why it cannot serve this plant
         for law in list_laws():
             names = []
-            for spec in get_law(law).describe_settings(nominal):
+            try:
+                specs = get_law(law).describe_settings(nominal)
+            except (MaglevControlError, ValueError) as exc:
+                self._unavailable[law] = f"{law} cannot control {model_name}: {exc}"
+                self._settings_of[law] = []
+                continue
+            for spec in specs:
                 pname = f"{law}.{spec.name}"
                 self.declare_parameter(pname, spec.default, _descriptor(spec))
                 names.append(spec.name)
@@ -143,6 +150,8 @@ class ControllerNode(Node):
 
     def _build(self, law: str, values: dict[str, object], setpoint_gap_m: float) -> _Candidate:
         """Design ``law`` with the settings in ``values``; ControllerRejected says why not."""
+        if law in self._unavailable:
+            raise ControllerRejected(self._unavailable[law])
         try:
             impl = get_law(law)
             plant = self._linear(float(setpoint_gap_m))

@@ -59,15 +59,22 @@ class Switch:
 
 @dataclass
 class GraphRun:
-    """What happened: the measured gap per sample, switches applied, wall time."""
+    """What happened: the measured gaps per sample, switches applied, wall time.
+
+    ``gaps_m`` (N, n_channels) every sensor; ``gap_m`` (N,) the first (the ball's only) sensor.
+    """
 
     sample_index: np.ndarray
-    gap_m: np.ndarray
+    gaps_m: np.ndarray
     switches: list[tuple[int, str, bool, str]]
     wall_s: float
     samples: int
     faulted: bool
     events: list[str]
+
+    @property
+    def gap_m(self) -> np.ndarray:
+        return self.gaps_m[:, 0] if self.gaps_m.size else np.zeros(0)
 
     @property
     def steps_per_s(self) -> float:
@@ -79,7 +86,7 @@ class _GapTrace:
 
     def __init__(self, node: rclpy.node.Node) -> None:
         self.index: list[int] = []
-        self.gap: list[float] = []
+        self.gap: list[tuple[float, ...]] = []
         node.create_subscription(GapMeasurement, "gap", self._on_gap, DATA_QOS, raw=True)
 
     def _on_gap(self, data: bytes) -> None:
@@ -87,7 +94,7 @@ class _GapTrace:
         if self.index and msg.sample_index <= self.index[-1]:
             return  # a lock-step re-send of the same sample
         self.index.append(msg.sample_index)
-        self.gap.append(msg.gap_m[0])
+        self.gap.append(tuple(msg.gap_m))
 
 
 def build_rig(options: GraphOptions, context: Context, *, wait_for_force: bool,
@@ -167,7 +174,7 @@ def run_graph(
         for node in nodes:
             node.destroy_node()
         idx = np.asarray(trace.index if trace else [], dtype=np.int64)
-        gap = np.asarray(trace.gap if trace else [], dtype=float)
+        gap = np.asarray(trace.gap, dtype=float) if trace and trace.gap else np.zeros((0, 1))
         return GraphRun(idx, gap, applied, end - started, plant.sim.index, plant.faulted, events)
     finally:
         context.try_shutdown()

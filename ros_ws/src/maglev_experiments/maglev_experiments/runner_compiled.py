@@ -75,8 +75,7 @@ class CompiledLoop:
         kern = self.model.kernels()
         data = pack_controller(self.controller)
         x0, _ = self.model.equilibrium()
-        x0 = np.array(x0, dtype=float)
-        x0[: self.model.n_channels] += initial_gap_offset_m
+        x0 = self.model.displaced_state(x0, initial_gap_offset_m)
         gaps = np.empty((n + 1, self.model.n_channels))
         commands = np.empty((n, data.n_inputs))
         _, faults = _loop(kern.sense, kern.actuate, kern.step, kern.params,

@@ -122,7 +122,7 @@ class PlantNode(Node):
             self._publish(self.sim.sample())
         self.get_logger().info(
             f"{model_name} ({model.source}) at {rate_hz:g} Hz, {self.mode}; gap setpoint "
-            f"{model.equilibrium()[0][0] * 1e3:.3f} mm"
+            f"{model.gaps_m(model.equilibrium()[0])[0] * 1e3:.3f} mm"
         )
 
     # -- parameters ----------------------------------------------------------------

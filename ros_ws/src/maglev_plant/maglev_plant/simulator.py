@@ -74,8 +74,7 @@ class PlantSimulator:
         self.dt_s = 1.0 / self.rate_hz
         x_eq, command_eq = model.equilibrium()
         self.command_eq = np.asarray(command_eq, dtype=float)
-        self._x0 = np.array(x_eq, dtype=float)
-        self._x0[: model.n_channels] += initial_gap_offset_m
+        self._x0 = model.displaced_state(x_eq, initial_gap_offset_m)
         self._zero_offset = np.zeros(self.command_eq.shape[0])
         self.reset()
 

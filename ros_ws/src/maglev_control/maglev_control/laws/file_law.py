@@ -42,6 +42,9 @@ def _input_columns(names: tuple[str, ...], plant: LinearModel) -> list[int]:
     """Plant output index for each controller input."""
     columns = []
     for i, name in enumerate(names):
+        if name in plant.output_names:  # a plant output by its own name (gap_0_m, coil_current_3_a, ...)
+            columns.append(plant.output_names.index(name))
+            continue
         kind = _INPUT_OUTPUT.get(name)
         if kind is None:
             columns.append(i)
@@ -70,12 +73,16 @@ class _FileLaw(ControlLaw):
             cf = load_controller_file(settings.controller_file)
         except (ControllerFileError, OSError, ValueError) as exc:
             raise LawDesignError(f"{field} {settings.controller_file!r}: {exc}") from None
+        where = f"{field} {settings.controller_file!r}"
         if cf.kind != self.kind:
-            raise LawDesignError(f"{field}: the file holds a {cf.kind!r} design, this law runs {self.kind!r}")
+            raise LawDesignError(f"{where}: the file holds a {cf.kind!r} design, this law runs {self.kind!r}")
         n, n_y, n_u = cf.a.shape[0], cf.b.shape[1], cf.c.shape[0]
         if n_u != plant.n_inputs:
-            raise LawDesignError(f"{field}: the controller has {n_u} commands, the plant takes {plant.n_inputs}")
-        columns = _input_columns(tuple(cf.input_names) or tuple(f"y{i}" for i in range(n_y)), plant)
+            raise LawDesignError(f"{where}: the controller has {n_u} commands, the plant takes {plant.n_inputs}")
+        try:
+            columns = _input_columns(tuple(cf.input_names) or tuple(f"y{i}" for i in range(n_y)), plant)
+        except LawDesignError as exc:
+            raise LawDesignError(f"{where}: {exc}") from None
         ad, bd, cd, dd = discretize(cf.a, cf.b, cf.c, cf.d, dt_s, settings.discretization)
 
         def spread(block: np.ndarray) -> np.ndarray:  # controller inputs -> all plant outputs

@@ -201,6 +201,7 @@ def hasegawa_problem(options: PlateMuOptions | None = None) -> MuProblem:
         "plate_hasegawa", "hasegawa2006",
         "Hasegawa et al. (2006) eq. (10), Wzm (11), Wza (12), additive uncertainty h 0.3..0.15 mm (13)-(14)",
         dict(PAPER_REFERENCE),
+        export=lambda path, k, design: save_plate_controller(path, k, opts, design),
     )
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import control as ct
 import numpy as np
@@ -42,6 +43,9 @@ class MuProblem:
     parameter_set: str = ""
     description: str = ""
     reference: dict[str, float] = field(default_factory=dict)
+    export: Callable[[Any, ct.StateSpace, dict[str, Any]], Any] | None = None
+    """``export(path, k, design)`` writes a designed ``k`` as the controller file the node runs
+    (``None``: the single-channel form, gap error (m) -> coil voltage deviation (V))."""
 
     def __post_init__(self) -> None:
         p = as_ss(self.plant, "plant")

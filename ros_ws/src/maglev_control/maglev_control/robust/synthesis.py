@@ -135,6 +135,9 @@ def design_controller_file(
         "history": [vars(h) for h in res.history],
         "reference": prob.description,
     }
+    if prob.export is not None:
+        prob.export(out, k, design)
+        return {"success": True, "path": str(out), **design}
     save_controller_file(
         out,
         k,

@@ -70,7 +70,7 @@ class FlightOptions:
     rate_hz: float = 10_000.0
     setpoints_m: tuple[float, ...] = (5.00e-3, 4.10e-3, 5.90e-3)
     hold_s: float = 0.8
-    step_s: float = 0.3
+    step_s: float = 0.6
     recover_s: float = 0.3
     weight_factor: float = 2.85
     tail_s: float = 0.2

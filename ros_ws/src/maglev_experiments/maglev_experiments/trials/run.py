@@ -128,15 +128,11 @@ def settling(gap_m: np.ndarray, setpoint_m: np.ndarray, dt_s: float, event_s: fl
 # -- per-process cache of the nominal model and its controller ------------------------------------
 @dataclass(frozen=True)
 class Nominal:
-    """The nominal model, the law designed on it, the set-point gaps (n_channels,) in m and
-    ``offset_map`` (n, n_channels): the least-norm state change per gap offset (pseudo-inverse of the
-    gap rows of the linearisation; for a ball it moves the gap state only, for a modal plate the
-    modal coordinates)."""
+    """The nominal model, the law designed on it and the set-point gaps (n_channels,) in m."""
 
     model: PlantModel
     controller: LinearController
     setpoint_m: np.ndarray
-    offset_map: np.ndarray
 
 
 _NOMINAL: dict[str, Nominal] = {}
@@ -148,9 +144,8 @@ def nominal(spec: TrialSpec) -> Nominal:
     if key not in _NOMINAL:
         model = load_model(spec.model, spec.parameter_set, dict(spec.overrides))
         controller = design(model, spec.law, spec.rate_hz, spec.settings_dict())
-        gap_rows = model.linearize().C[: model.n_channels]
         setpoint = np.asarray(model.gaps_m(model.equilibrium()[0]), dtype=float)
-        _NOMINAL[key] = Nominal(model, controller, setpoint, np.linalg.pinv(gap_rows))
+        _NOMINAL[key] = Nominal(model, controller, setpoint)
     return _NOMINAL[key]
 
 
@@ -175,8 +170,7 @@ def run_trial(spec: TrialSpec, index: int) -> TrialResult:
     nom = nominal(spec)
     conditions, noise = draw_conditions(spec, int(index), nom.model.n_channels)
     plant = _plant(spec, nom.model, conditions.resistance_scale)
-    x0 = np.array(plant.equilibrium()[0], dtype=float)
-    x0 += nom.offset_map @ np.asarray(conditions.initial_gap_offset_m)
+    x0 = plant.displaced_state(plant.equilibrium()[0], conditions.initial_gap_offset_m)
     n, dt = spec.n_samples, spec.dt_s
     pulse = pulse_samples(spec.impulse, conditions.impulse_time_s, dt, n)
     zero = np.zeros(n)

@@ -206,6 +206,16 @@ class PlantModel(abc.ABC):
         """True gaps (n_channels,), m."""
         return self._state(x)[: self.n_channels].copy()
 
+    def displaced_state(self, x: ArrayLike, gap_offset_m: float | ArrayLike) -> FloatArray:
+        """``x`` with the gaps moved by ``gap_offset_m`` (m; one value for every gap, or one per
+        channel), the rest unchanged: the initial state of a run started off the set point."""
+        out = self._state(x).copy()
+        offset = np.broadcast_to(np.asarray(gap_offset_m, dtype=float), (self.n_channels,))
+        if not np.all(np.isfinite(offset)):
+            raise ModelArgumentError("gap_offset_m", f"must be finite, not {gap_offset_m!r}")
+        out[: self.n_channels] += offset
+        return out
+
     def currents_a(self, x: ArrayLike) -> FloatArray:
         """Coil (terminal) currents (n_channels,), A."""
         return self.current_matrix @ self._state(x)

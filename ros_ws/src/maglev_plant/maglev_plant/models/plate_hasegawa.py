@@ -210,6 +210,16 @@ class PlateHasegawa(PlantModel):
         """True gaps (5,) at the sensors, m."""
         return self.sensor_shapes @ self._state(x)[: self.n_modes]
 
+    def displaced_state(self, x: ArrayLike, gap_offset_m: float | ArrayLike) -> FloatArray:
+        """``x`` with the 5 sensor gaps moved by ``gap_offset_m`` (m, scalar or (5,)): the least-norm
+        change of the modal coordinates (a pure heave shift for one value), rates and currents kept."""
+        out = self._state(x).copy()
+        offset = np.broadcast_to(np.asarray(gap_offset_m, dtype=float), (self.n_channels,))
+        if not np.all(np.isfinite(offset)):
+            raise ModelArgumentError("gap_offset_m", f"must be finite, not {gap_offset_m!r}")
+        out[: self.n_modes] += np.linalg.lstsq(self.sensor_shapes, offset, rcond=None)[0]
+        return out
+
     def magnet_gaps_m(self, x: ArrayLike) -> FloatArray:
         """True local gaps (10,) at the magnets, m."""
         return self.magnet_shapes @ self._state(x)[: self.n_modes]
