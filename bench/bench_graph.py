@@ -55,10 +55,30 @@ def bare_ping_pong(seconds: float) -> float:
     return rate
 
 
-def in_process(seconds: float, publish_state: bool) -> float:
-    run = run_graph(GraphOptions(duration_s=seconds, rate_hz=RATE_HZ, record_gaps=False,
-                                 publish_state=publish_state))
+def in_process(seconds: float, publish_state: bool, model: str = "ball_inoue", controller: str = "pd",
+               settings: dict[str, float | str] | None = None) -> float:
+    run = run_graph(GraphOptions(model=model, controller=controller, duration_s=seconds, rate_hz=RATE_HZ,
+                                 record_gaps=False, publish_state=publish_state,
+                                 controller_settings=dict(settings or {})))
     return run.steps_per_s
+
+
+def plate_rows(seconds: float) -> list[tuple[str, float]]:
+    """The five-channel plate (15 states, 10 measurements, 5 commands) under LQR and under mu."""
+    import tempfile
+    from pathlib import Path
+
+    from maglev_control.robust.synthesis import design_controller_file
+
+    lqr = {"lqr.q_gap": 1.0, "lqr.q_velocity": 1.0, "lqr.q_current": 1.0, "lqr.r": 1.0}
+    rows = [("plate, lock-step, one process, LQR (Q = I, R = I)",
+             in_process(seconds, True, "plate_hasegawa", "lqr", lqr))]
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "plate_mu.npz"
+        if design_controller_file("hasegawa2006", "dk", path, max_iter=1)["success"]:
+            rows.append(("plate, lock-step, one process, mu (controller file)",
+                         in_process(seconds, True, "plate_hasegawa", "mu", {"mu.controller_file": str(path)})))
+    return rows
 
 
 def cross_process(seconds: float) -> float:
@@ -109,6 +129,7 @@ def main() -> None:
     rows.append(("lock-step, one process, all topics", in_process(args.seconds, True)))
     rows.append(("lock-step, one process, no plant_state", in_process(args.seconds, False)))
     rows.append(("lock-step, plant + controller in two processes", cross_process(args.seconds)))
+    rows.extend(plate_rows(args.seconds))
     py_rate, c_rate = ros_free(args.seconds)
     rows.append(("ROS-free runner, Python loop (same cores as nodes)", py_rate))
     rows.append(("ROS-free runner, compiled loop (numba)", c_rate))

@@ -41,3 +41,16 @@ class ModelArgumentError(MaglevPlantError, ValueError):
     def __init__(self, argument: str, message: str) -> None:
         self.argument = argument
         super().__init__(f"{argument}: {message}")
+
+
+class WireFormatError(MaglevPlantError, ValueError):
+    """A CDR buffer or a value does not fit the wire format of ``msgtype``; ``field`` is its dotted name."""
+
+    def __init__(self, msgtype: str, field: str | None, message: str) -> None:
+        self.msgtype = msgtype
+        self.field = field
+        super().__init__(f"{msgtype}.{field}: {message}" if field else f"{msgtype}: {message}")
+
+
+class UnsupportedFieldError(MaglevPlantError, TypeError):
+    """The message type has a field the CDR codec cannot serialize (fixed arrays, bounded types, ...)."""

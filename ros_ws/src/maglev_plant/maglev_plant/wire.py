@@ -37,7 +37,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import Any
 
-from maglev_plant.errors import MaglevPlantError
+from maglev_plant.errors import UnsupportedFieldError, WireFormatError
 
 ENCAPSULATION = b"\x00\x01\x00\x00"
 _CDR_LE = int.from_bytes(ENCAPSULATION[:2], "little")  # what '<H' reads from a CDR_LE header
@@ -50,19 +50,6 @@ _PRIMITIVES: dict[str, tuple[str, int]] = {
 }  # fmt: skip
 _STAMP_TYPES = frozenset({"builtin_interfaces/msg/Time", "builtin_interfaces/msg/Duration"})
 _ENCODE_ERRORS = (struct.error, TypeError, ValueError, AttributeError, OverflowError)
-
-
-class WireFormatError(MaglevPlantError, ValueError):
-    """A buffer or a value does not fit the wire format of ``msgtype``; ``field`` is its dotted name."""
-
-    def __init__(self, msgtype: str, field: str | None, message: str) -> None:
-        self.msgtype = msgtype
-        self.field = field
-        super().__init__(f"{msgtype}.{field}: {message}" if field else f"{msgtype}: {message}")
-
-
-class UnsupportedFieldError(MaglevPlantError, TypeError):
-    """The message type has a field this codec cannot serialize (fixed arrays, bounded types, ...)."""
 
 
 @dataclass(frozen=True)
@@ -209,10 +196,30 @@ class WireCodec:
     >>> data = gap.encode(1_500_000, sample_index=3, gap_m=[5e-3], in_range=[True])
     >>> gap.decode(data).header.stamp
     Time(sec=0, nanosec=1500000)
+
+    Methods (generated per codec in ``__init__`` and set as instance attributes: no wrapper call)
+    -------
+    encode(stamp=None, /, **fields) -> bytes
+        CDR bytes (with the encapsulation header) of a message given by field name. ``stamp``
+        (int ns or ``(sec, nanosec)``, positional only) exists only for types with a
+        ``header: std_msgs/Header`` field: it sets ``header.stamp`` with ``frame_id = ''`` (give
+        ``header=`` instead for another frame; both is a TypeError). A missing field takes its
+        default. Raises WireFormatError when a value does not fit its field (wrong type, out of
+        range, not UTF-8 encodable).
+    encode_values(values: tuple) -> bytes
+        CDR bytes of a message given as the tuple of its field values in field order;
+        ``codec.encode_values(codec.decode(data))`` gives back ``data`` without its trailing slack
+        (padding bytes aside, which are written as zeros).
+    decode(data: bytes | bytearray | memoryview) -> record
+        The record (namedtuple, nested records for nested messages) of a CDR buffer; sequences come
+        back as tuples, ``Time`` as a ``(sec, nanosec)`` record; bytes after the last field are
+        ignored. Raises WireFormatError when the buffer is not little-endian CDR, ends before a
+        field or inside a string or sequence (the message names the field), or a string is not UTF-8.
     """
 
-    # ``encode``, ``encode_values`` and ``decode`` are generated per codec and set as instance
-    # attributes in ``__init__`` (they shadow the documented methods below: no wrapper call).
+    encode: Callable[..., bytes]
+    encode_values: Callable[[tuple], bytes]
+    decode: Callable[[bytes | bytearray | memoryview], Any]
 
     def __init__(self, msg_class: type) -> None:
         self.msg_class = msg_class
@@ -231,47 +238,6 @@ class WireCodec:
         (self.decode,) = trampoline.compile(["decode"], {"_cur": self._slow})
         if all(leaf.kind == "prim" for leaf in self._leaves):
             self._switch(())
-
-    def encode(self, stamp: int | tuple[int, int] | None = None, /, **fields: Any) -> bytes:
-        """CDR bytes (with the encapsulation header) of a message given by field name.
-
-        Parameters
-        ----------
-        stamp : int or (int, int), optional, positional only
-            Only for types with a ``header: std_msgs/Header`` field: ``header.stamp`` in
-            nanoseconds or as ``(sec, nanosec)``; ``frame_id`` is then ``''`` (give ``header=``
-            instead for another frame). Passing both ``stamp`` and ``header`` is a TypeError.
-        **fields
-            Field values (see the module docstring); a missing field takes its default.
-
-        Raises
-        ------
-        WireFormatError
-            A value does not fit its field (wrong type, out of range, not UTF-8 encodable).
-        """
-        raise NotImplementedError  # replaced per instance in __init__
-
-    def encode_values(self, values: tuple) -> bytes:
-        """CDR bytes of a message given as the tuple of its field values in field order.
-
-        ``codec.encode_values(codec.decode(data))`` gives back ``data`` without its trailing slack
-        (padding bytes aside, which are written as zeros).
-        """
-        raise NotImplementedError  # replaced per instance in __init__
-
-    def decode(self, data: bytes | bytearray | memoryview) -> Any:
-        """The record (namedtuple, nested records for nested messages) of a CDR buffer.
-
-        Sequences come back as tuples, ``Time`` as a ``(sec, nanosec)`` record. Bytes after the
-        last field are ignored.
-
-        Raises
-        ------
-        WireFormatError
-            Not little-endian CDR, or the buffer ends before a field or inside a string or sequence
-            (the message names the field), or a string is not UTF-8.
-        """
-        raise NotImplementedError  # replaced per instance in __init__
 
     # -- encoding ---------------------------------------------------------------------------------
 
