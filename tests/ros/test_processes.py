@@ -76,3 +76,21 @@ def test_cli_controller_set_reports_rejection(rig) -> None:
     assert bad.returncode == 1
     assert "REJECTED" in bad.stdout and "unknown controller 'fuzzy'" in bad.stdout
     assert time.monotonic() < deadline
+
+
+def test_second_rig_on_the_domain_is_refused(rig, ros_context) -> None:
+    assert _statuses(ros_context, 5), "the first rig did not come up"
+    cli = [sys.executable, "-m", "maglev_experiments.cli.main", "up", "--duration", "0.5"]
+    second = subprocess.run(cli, env=dict(os.environ), capture_output=True, text=True, timeout=60)
+    assert second.returncode != 0
+    assert "already runs on ROS_DOMAIN_ID" in second.stderr
+
+
+def test_a_rig_starts_after_the_previous_one_stopped(rig, ros_context) -> None:
+    assert _statuses(ros_context, 5), "the first rig did not come up"
+    for p in rig:  # stop the first rig: its participants may stay listed by discovery for a while
+        p.send_signal(signal.SIGINT)
+    assert [p.wait(timeout=10) for p in rig] == [0, 0]
+    cli = [sys.executable, "-m", "maglev_experiments.cli.main", "up", "--duration", "0.2", "--json"]
+    again = subprocess.run(cli, env=dict(os.environ), capture_output=True, text=True, timeout=60)
+    assert again.returncode == 0, again.stderr

@@ -14,6 +14,7 @@ from maglev_experiments.trials import (
     FailureReason,
     ImpulseSpec,
     Randomisation,
+    TrialSpec,
     TrialSpecError,
     draw_conditions,
     pulse_samples,
@@ -131,3 +132,30 @@ def test_settling_of_a_hand_built_two_channel_record() -> None:
     assert t.shape == (11,)
     late = settling(gap, np.array([5e-3, 5e-3]), 0.1, 0.1, 1e-3, 0.7)  # in band for 0.6 s < 0.7 s
     assert not late.settled and late.settling_time_s is None
+
+
+@pytest.mark.parametrize("bias", ["levitated", "design"])
+def test_a_design_flown_on_another_plant(bias: str) -> None:
+    # lqr designed for the 1.04 kg ball, flown on a 0.90 kg one (Hasegawa: 0.3 mm design, 0.18 mm plate)
+    quiet = dataclasses.replace(hata_spec().randomisation, sensor_noise_std_m=0.0, initial_gap_offset_m=0.0,
+                                impulse_jitter_samples=0.0, resistance_drift=0.0, resistance_field=None)
+    spec = hata_spec(overrides={"mass_kg": 0.90}, design_overrides={"mass_kg": 1.04}, bias=bias,
+                     randomisation=quiet, duration_s=1.0)
+    assert TrialSpec.from_dict(spec.to_dict()) == spec
+    result = run_trial(spec, 0)
+    assert result.failure is not FailureReason.CONTACT and result.failure is not FailureReason.DROP
+    light = load_model("ball_hata", overrides={"mass_kg": 0.90})
+    designed = design(load_model("ball_hata"), "lqr", 1000.0)
+    assert not np.allclose(designed.u_ref, light.linearize().u_eq)  # the lighter ball needs less voltage
+    # re-centred on the lighter ball's bias voltage it levitates at 5 mm; with the design's bias it rises
+    if bias == "levitated":
+        assert result.success and result.final_rms_m < 5e-6
+    else:
+        assert not result.success and result.failure is FailureReason.NOT_SETTLED
+
+
+def test_design_overrides_name_the_bad_field() -> None:
+    with pytest.raises(TrialSpecError, match=r"design_overrides\.no_such_field"):
+        hata_spec(design_overrides={"no_such_field": 1.0})
+    with pytest.raises(TrialSpecError, match="bias"):
+        hata_spec(bias="guess")

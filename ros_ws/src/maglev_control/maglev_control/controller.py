@@ -171,3 +171,16 @@ def unclipped(controller: LinearController) -> LinearController:
     infinite = np.full(controller.n_inputs, np.inf)
     return replace(controller, command_min=-infinite, command_max=infinite,
                    metadata={**controller.metadata, "clipped_by": "plant"})
+
+
+def recentred(controller: LinearController, plant: Any) -> LinearController:
+    """``controller`` with the operating point (``y_ref``, ``u_ref``, ``x_ref``) of ``plant`` (a
+    ``LinearModel``), its feedback matrices untouched: a law designed on one plant run at the
+    equilibrium of another (e.g. Hasegawa's 0.3 mm design levitating the 0.18 mm plate with that
+    plate's bias voltages, as an integrator or the operator would set them)."""
+    from dataclasses import replace
+
+    x_ref = None if controller.x_ref is None else np.asarray(plant.x_eq, dtype=float)
+    return replace(controller, y_ref=np.asarray(plant.y_eq, dtype=float), u_ref=np.asarray(plant.u_eq, dtype=float),
+                   x_ref=x_ref)
+

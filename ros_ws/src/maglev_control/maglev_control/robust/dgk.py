@@ -1,17 +1,29 @@
 """D,G-K iteration for mixed mu (Zhou & Doyle, *Essentials of Robust Control*, sec. 10.4;
-Hata eq. (7.16)-(7.19), "not yet implemented in the application" there).
+Young 1996; Hata eq. (7.16)-(7.19), "not yet implemented in the application" there).
 
 With the mixed bound's scalings at the peak ``beta`` of the current controller,
 ``sigma_max((D M D^-1 / beta - j G) G_h) <= 1`` with ``G_h = (I + G^2)^-1/2`` holds at every
-frequency (``G = G~ / beta``, see ``upper``). Rational fits ``D(s)``, ``G_h(s)`` (stable,
-minimum phase, ``|G_h| ~ (1 + G^2)^-1/2``) and ``G_N(s)`` (stable, ``G_N(jw) ~ j G G_h``)
-turn the condition into the H-infinity problem ``min_K ||F_l(P_a, K)||_inf`` with
+frequency (``G = G~ / beta``, see ``upper``). Rational scalings turn the condition into the
+H-infinity problem ``min_K ||F_l(P_a, K)||_inf`` with
 
     P_a = diag(D_z, I) P diag(D_w^-1 G_h / beta, I) - [[G_N, 0], [0, 0]],
 
-since ``F_l(P_a, K) = D F_l(P, K) D^-1 G_h / beta - G_N``. The iteration starts from a
-D-K design (complex mu), keeps the controller with the lowest *mixed* mu peak and stops
-on no improvement.
+since ``F_l(P_a, K) = D F_l(P, K) D^-1 G_h / beta - G_N``.
+
+The G scaling is a *certificate* only if ``G_N(jw) = j G(w) G_h(jw)`` with ``G(w)`` real and
+``|G_h(jw)|^2 = (1 + G(w)^2)^-1`` exactly; fitting ``G_h`` and ``G_N`` separately leaves a
+non-Hermitian remainder that the H-infinity step exploits (the scaled norm drops, the mixed mu
+of the new controller rises). Here ``G(w)`` is fitted as an odd real-rational function
+``G(w) = sum_i c_i a_i w / (w^2 + a_i^2)`` (``jG`` is the para-skew-Hermitian
+``R(s) = sum_i c_i a_i s / (a_i^2 - s^2)``), and with ``d(s) = prod (a_i^2 - s^2)``,
+``q(s) = d(s) (1 + R(s))`` and ``h`` the Hurwitz spectral factor of ``q(s) q(-s)``,
+
+    G_h = d / h,    G_N = (q - d) / h = R G_h,
+
+both stable with shared poles, satisfy the two identities exactly (``G_h`` has zeros at
+``+-a_i``; its phase is irrelevant since it multiplies the scaled matrix from the right).
+Each step backtracks on the size of G (``G -> t G``, ``t`` from ``g_steps``) until the mixed
+mu peak drops; the controller with the lowest mixed peak is kept.
 """
 
 from __future__ import annotations
@@ -31,7 +43,6 @@ from maglev_control.robust.dk import (
     scale_plant,
 )
 from maglev_control.robust.errors import OptionError
-from maglev_control.robust.fitting import extend_flat, fit_magnitude, fit_magnitude_auto
 from maglev_control.robust.hinf import hinf_synthesis
 from maglev_control.robust.mussv import MuBounds, MuOptions, mu_bounds
 from maglev_control.robust.problems import MuProblem
@@ -42,14 +53,19 @@ from maglev_control.robust.systems import as_ss, blkdiag, freqresp, series
 class DGKOptions:
     """Options of ``dgk_iteration``: ``dk`` configures the D fits, the H-infinity step and
     the D-K warm start; ``warm_start_iter`` D-K iterations run first unless
-    ``initial_controller`` is given; ``g_poles`` extra real poles for the ``G_N`` fit."""
+    ``initial_controller`` is given; ``g_poles`` corner frequencies ``a_i`` (rad/s, log-spaced
+    over the band where G matters) of the odd rational G fit (``2 g_poles`` states per real
+    block); ``g_ridge`` the relative ridge of that fit; ``g_steps`` the backtracking factors
+    ``t`` of ``G -> t G`` tried in order until the mixed peak drops (0 = D scaling only)."""
 
     max_iter: int = 6
     dk: DKOptions = field(default_factory=DKOptions)
     warm_start_iter: int = 6
     initial_controller: ct.StateSpace | None = None
-    g_poles: int = 8
+    g_poles: int = 4
     g_penalty: float = 1e-3
+    g_ridge: float = 1e-4
+    g_steps: tuple[float, ...] = (1.0, 0.5, 0.25)
     improvement_tol: float = 2e-3
     patience: int = 1
 
@@ -60,74 +76,142 @@ class DGKOptions:
             raise OptionError("warm_start_iter", "must be >= 1 without an initial_controller")
         if self.g_poles < 1:
             raise OptionError("g_poles", f"must be >= 1, got {self.g_poles}")
+        if not self.g_steps or any(not (0.0 <= t <= 1.0) for t in self.g_steps):
+            raise OptionError("g_steps", f"needs factors in [0, 1], got {self.g_steps}")
+        if self.g_ridge < 0:
+            raise OptionError("g_ridge", f"must be >= 0, got {self.g_ridge}")
 
 
-def _distinct_poles(poles: np.ndarray, ratio: float = 1.3) -> np.ndarray:
-    """Real parts of (real) poles, dropping any within ``ratio`` of one already kept.
+def odd_basis(freq_rad_s: np.ndarray, corners_rad_s: np.ndarray) -> np.ndarray:
+    """``a_i w / (w^2 + a_i^2)`` (F, n): the basis of the odd rational G fit (peak 1/2 at ``a_i``)."""
+    w = np.asarray(freq_rad_s, dtype=float)[:, None]
+    a = np.asarray(corners_rad_s, dtype=float)[None, :]
+    return w * a / (w**2 + a**2)
 
-    Nearly coincident poles make the residue fit ill-conditioned (huge cancelling
-    residues); the magnitude fits only produce real poles.
+
+def g_pair(corners_rad_s: np.ndarray, coef: np.ndarray) -> ct.StateSpace:
+    """``w -> [G_h; G_N]`` (SIMO, 2n states) for ``G(w) = odd_basis(w, a) @ coef``.
+
+    ``|G_h(jw)| = (1 + G^2)^-1/2`` and ``G_N(jw) = j G(w) G_h(jw)`` hold exactly (module
+    docstring); poles are the Hurwitz roots of ``q(s) q(-s)``, realised in modal real form.
     """
-    kept: list[float] = []
-    for p in sorted(np.real(poles), key=lambda x: -x):
-        if all(max(p / q, q / p) > ratio for q in kept):
-            kept.append(float(p))
-    return np.array(kept)
+    a = np.asarray(corners_rad_s, dtype=float)
+    c = np.asarray(coef, dtype=float)
+    w0 = float(np.exp(np.mean(np.log(a))))
+    an, n = a / w0, a.size
+    # R(s') (s' = s / w0) = sum_i (c_i / 2) (-a_i / (s' - a_i) - a_i / (s' + a_i)); zeros of 1 + R
+    poles_r = np.concatenate([an, -an])
+    c_r = np.concatenate([-c * an / 2.0, -c * an / 2.0])
+    r = np.linalg.eigvals(np.diag(poles_r) - np.ones((2 * n, 1)) @ c_r[None, :])
+    rho = np.where(r.real < 0, r, -r)  # h(s) h(-s) = q(s) q(-s)
+    sign = (-1.0) ** n  # d and q have leading coefficient (-1)^n, h is monic
+
+    def d_of(s: np.ndarray) -> np.ndarray:
+        return sign * np.prod(s[:, None] ** 2 - an[None, :] ** 2, axis=1)
+
+    def q_of(s: np.ndarray) -> np.ndarray:
+        return sign * np.prod(s[:, None] - r[None, :], axis=1)
+
+    dh = np.array([np.prod(np.delete(rho, k) - rho[k]) * (-1.0) ** (rho.size - 1) for k in range(rho.size)])
+    # residues at rho_k of d / h and (q - d) / h
+    res_h, res_n = d_of(rho) / dh, (q_of(rho) - d_of(rho)) / dh
+    blocks_a, b_col, c_rows = [], [], []
+    used = np.zeros(rho.size, dtype=bool)
+    for k, p in enumerate(rho):
+        if used[k]:
+            continue
+        used[k] = True
+        if abs(p.imag) <= 1e-9 * abs(p):
+            blocks_a.append(np.array([[p.real]]))
+            b_col.append([1.0])
+            c_rows.append([[res_h[k].real], [res_n[k].real]])
+            continue
+        j = int(np.argmin(np.abs(rho - np.conj(p)) + used * 1e300))
+        used[j] = True
+        if p.imag < 0:
+            k = j
+            p = rho[k]
+        # r/(s-p) + conj(r)/(s-conj p) with B = [0; 1]: C = [-2 Im r, 2 Re r] for A2 below
+        blocks_a.append(np.array([[p.real, p.imag], [-p.imag, p.real]]))
+        b_col.append([0.0, 1.0])
+        c_rows.append([[-2 * x.imag, 2 * x.real] for x in (res_h[k], res_n[k])])
+    a_mat = np.zeros((rho.size, rho.size))
+    row = 0
+    for blk in blocks_a:
+        m = blk.shape[0]
+        a_mat[row : row + m, row : row + m] = blk
+        row += m
+    b_mat = np.concatenate(b_col).reshape(-1, 1)
+    c_mat = np.hstack([np.array(x) for x in c_rows])
+    return ct.ss(w0 * a_mat, w0 * b_mat, c_mat, np.array([[sign], [0.0]]))
 
 
-def _residues(w: np.ndarray, data: np.ndarray, poles: np.ndarray, weights: np.ndarray) -> np.ndarray:
-    """Real residues ``r`` of ``sum_i r_i / (s - p_i)`` (real poles) fitted to ``data`` (F,)."""
-    phi = (1.0 / (1j * w[:, None] - poles[None, :])) * np.sqrt(weights)[:, None]
-    rhs = data * np.sqrt(weights)
-    coef, *_ = np.linalg.lstsq(
-        np.vstack([phi.real, phi.imag]), np.concatenate([rhs.real, rhs.imag]), rcond=None
-    )
-    return coef
+def _corners(w: np.ndarray, g: np.ndarray, weights: np.ndarray, n: int) -> np.ndarray:
+    """``n`` log-spaced corners over the band holding 2..98 % of the weighted ``|G|`` mass."""
+    mass = np.abs(g) * weights
+    cdf = np.cumsum(mass) / np.sum(mass)
+    lo = w[np.searchsorted(cdf, 0.02)]
+    hi = w[min(int(np.searchsorted(cdf, 0.98)), w.size - 1)]
+    return np.logspace(np.log10(lo), np.log10(max(hi, 1.01 * lo)), n)
 
 
-def g_scalings(bounds: MuBounds, beta: float, opts: DGKOptions) -> list[ct.StateSpace | None]:
-    """Per-block ``w_k -> [G_h; G_N]`` (SIMO, modal, shared poles), ``None`` for non-real blocks.
+def fit_g(
+    freq_rad_s: np.ndarray, g: np.ndarray, weights: np.ndarray, n_poles: int, ridge: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Corners (n,) and coefficients (n,) of the odd rational fit of real ``g`` (F,)."""
+    a = _corners(freq_rad_s, g, weights, n_poles)
+    phi = odd_basis(freq_rad_s, a) * np.sqrt(weights)[:, None]
+    lhs = np.vstack([phi, np.sqrt(ridge * np.sum(phi**2) / a.size) * np.eye(a.size)])
+    rhs = np.concatenate([g * np.sqrt(weights), np.zeros(a.size)])
+    coef, *_ = np.linalg.lstsq(lhs, rhs, rcond=None)
+    return a, coef
 
-    ``G_h`` fits ``(1 + G^2)^-1/2`` (stable, minimum phase); ``G_N`` fits ``j G G_h`` on the
-    poles of ``G_h`` plus ``g_poles`` extra real poles over the band where it matters. The
-    two share their states (duplicated modes driven by the same input make SB10AD fail).
-    """
-    from scipy.signal import residue
 
+def g_scalings(
+    bounds: MuBounds, beta: float, opts: DGKOptions, scale: float = 1.0
+) -> list[ct.StateSpace | None]:
+    """Per-block ``w_k -> [G_h; G_N]`` for ``scale * G~ / beta`` (``None`` for non-real blocks)."""
     w = bounds.freq_rad_s
     assert w is not None
     g = bounds.block_g() / beta
     weights = (bounds.upper / max(bounds.upper_peak, 1e-300)) ** 2 + 1e-3
     out: list[ct.StateSpace | None] = []
     for k, blk in enumerate(bounds.structure.blocks):
-        if blk.kind != "real" or not np.any(np.abs(g[:, k]) > 1e-6):
+        if blk.kind != "real" or scale == 0.0 or not np.any(np.abs(g[:, k]) > 1e-6):
             out.append(None)
             continue
-        we, he, wte = extend_flat(w, 1.0 / np.sqrt(1.0 + g[:, k] ** 2), weights)
-        h = fit_magnitude_auto(
-            we, he, max_order=opts.dk.max_fit_order, tol=opts.dk.fit_tol, weights=wte
-        ).system
-        hp = np.sort(np.abs(np.linalg.eigvals(h.A))) if h.nstates else np.zeros(0)
-        if hp.size > 1 and np.min(hp[1:] / hp[:-1]) < 1.05:  # coincident corners: no modal form
-            h = fit_magnitude(we, he, 0, wte).system
-        target = 1j * g[:, k] * freqresp(h, w)[:, 0, 0]
-        mass = np.abs(target) * weights
-        cdf = np.cumsum(mass) / np.sum(mass)
-        lo, hi = w[np.searchsorted(cdf, 0.02)] / 3.0, w[min(np.searchsorted(cdf, 0.98), w.size - 1)] * 3.0
-        extra = -np.logspace(np.log10(lo), np.log10(hi), opts.g_poles)
-        if h.nstates:
-            tf = ct.ss2tf(h)
-            r_h, p_h, k_h = residue(np.ravel(tf.num[0][0]), np.ravel(tf.den[0][0]))
-            p_h = np.real(p_h)
-            d_h = float(np.real(k_h[0])) if np.size(k_h) else 0.0
-        else:
-            r_h, p_h, d_h = np.zeros(0), np.zeros(0), float(h.D[0, 0])
-        poles = list(p_h) + [q for q in _distinct_poles(extra) if all(max(q / x, x / q) > 1.3 for x in p_h)]
-        poles_arr = np.array(poles)
-        r_n = _residues(w, target, poles_arr, weights)
-        n = poles_arr.size
-        c = np.vstack([np.concatenate([np.real(r_h), np.zeros(n - p_h.size)]), r_n])
-        out.append(ct.ss(np.diag(poles_arr), np.ones((n, 1)), c, np.array([[d_h], [0.0]])))
+        a, coef = fit_g(w, g[:, k], weights, opts.g_poles, opts.g_ridge)
+        out.append(g_pair(a, scale * coef))
+    return out
+
+
+def scaled_response(
+    m: np.ndarray,
+    problem: MuProblem,
+    d_scales: list[ct.StateSpace],
+    hn: list[ct.StateSpace | None],
+    beta: float,
+    freq_rad_s: np.ndarray,
+) -> np.ndarray:
+    """``D M D^-1 G_h / beta - G_N`` (F, n_z, n_w) for the closed loop ``m`` (F, n_z, n_w).
+
+    This is ``F_l(P_a, K)`` on the grid; its largest singular value is the pointwise
+    condition the scalings certify (<= 1 means mixed mu <= beta there).
+    """
+    s = problem.structure
+    dw = np.ones((freq_rad_s.size, s.n_w), dtype=complex)
+    dz = np.ones((freq_rad_s.size, s.n_z), dtype=complex)
+    gh = np.ones((freq_rad_s.size, s.n_w), dtype=complex)
+    gn = np.zeros((freq_rad_s.size, s.n_w), dtype=complex)
+    for d, h, ws, zs in zip(d_scales, hn, s.w_slices, s.z_slices, strict=True):
+        dv = freqresp(d, freq_rad_s)[:, 0, 0]
+        dw[:, ws], dz[:, zs] = dv[:, None], dv[:, None]
+        if h is not None:
+            r = freqresp(h, freq_rad_s)[:, :, 0]
+            gh[:, ws], gn[:, ws] = r[:, :1], r[:, 1:]
+    out = dz[:, :, None] * m / dw[:, None, :] * gh[:, None, :] / beta
+    z_of_w = [zs.start + i for blk, zs in zip(s.blocks, s.z_slices, strict=True) for i in range(blk.rows)]
+    out[:, z_of_w, np.arange(s.n_w)] -= gn
     return out
 
 
@@ -146,14 +230,8 @@ def augment_dg(
             if sys is None:
                 chans.append(as_ss(np.array([[1.0 / beta], [0.0]])))
             else:
-                chans.append(
-                    ct.ss(
-                        sys.A,
-                        sys.B,
-                        sys.C * np.array([[1.0 / beta], [1.0]]),
-                        sys.D * np.array([[1.0 / beta], [1.0]]),
-                    )
-                )
+                scale = np.array([[1.0 / beta], [1.0]])
+                chans.append(ct.ss(sys.A, sys.B, sys.C * scale, sys.D * scale))
             v_rows.append(row)
             g_rows.append(row + 1)
             row += 2
@@ -184,8 +262,19 @@ def augment_dg(
     return series(series(front, back), as_ss(combine))
 
 
+def _mixed_bounds(problem: MuProblem, k: ct.StateSpace, w: np.ndarray, opts: MuOptions) -> MuBounds:
+    return mu_bounds(freqresp(problem.closed_loop(k), w), problem.structure, freq_rad_s=w, options=opts)
+
+
 def dgk_iteration(problem: MuProblem, options: DGKOptions | None = None) -> SynthesisResult:
-    """mu-synthesis for mixed mu by D,G-K iteration, warm-started from D-K."""
+    """mu-synthesis for mixed mu by D,G-K iteration, warm-started from D-K.
+
+    Every step fits D and G to the mixed bound of the current controller, solves the
+    H-infinity problem of ``augment_dg`` and accepts the new controller only if its mixed
+    peak drops by ``improvement_tol``; otherwise it retries with G scaled by the next factor
+    of ``g_steps``. ``history`` holds the accepted controllers' mixed peaks (``gamma`` is the
+    achieved scaled H-infinity norm of that step); the message lists the G factors used.
+    """
     opts = options or DGKOptions()
     w = problem.freq_rad_s if opts.dk.freq_rad_s is None else np.asarray(opts.dk.freq_rad_s, dtype=float)
     history: list[IterationRecord] = []
@@ -201,40 +290,57 @@ def dgk_iteration(problem: MuProblem, options: DGKOptions | None = None) -> Synt
     mu_opts = MuOptions(upper=opts.dk.mu.upper, lower=None)
     fit_opts = MuOptions(upper=replace(opts.dk.mu.upper, g_penalty=opts.g_penalty), lower=None)
     orders = block_orders(problem.structure, opts.dk.fit_order)
-    best: tuple[float, ct.StateSpace, MuBounds] | None = None
-    stall = 0
-    gamma = float("nan")
+    bounds = _mixed_bounds(problem, k, w, mu_opts)
+    history.append(
+        IterationRecord(
+            0, float("nan"), bounds.upper_peak, float(bounds.peak_freq_rad_s or 0.0), int(k.nstates), ()
+        )
+    )
+    steps: list[str] = []
     message = f"stopped after max_iter = {opts.max_iter} iterations"
-    for it in range(0, opts.max_iter + 1):
-        bounds = mu_bounds(
-            freqresp(problem.closed_loop(k), w), problem.structure, freq_rad_s=w, options=mu_opts
-        )
-        beta = bounds.upper_peak
-        history.append(
-            IterationRecord(it, gamma, beta, float(bounds.peak_freq_rad_s or 0.0), int(k.nstates), ())
-        )
-        if best is None or beta < best[0] * (1.0 - opts.improvement_tol):
-            best, stall = (beta, k, bounds), 0
-        else:
-            stall += 1
-            if stall > opts.patience:
-                message = (
-                    f"stopped at iteration {it}: mixed mu peak did not improve by {opts.improvement_tol:g}"
-                )
-                break
-        if it == opts.max_iter:
-            break
-        # scalings with a small G penalty: unique, smooth G; their peak certifies beta_fit
-        sbounds = mu_bounds(
-            freqresp(problem.closed_loop(k), w), problem.structure, freq_rad_s=w, options=fit_opts
-        )
+    for it in range(1, opts.max_iter + 1):
+        m = freqresp(problem.closed_loop(k), w)
+        sbounds = mu_bounds(m, problem.structure, freq_rad_s=w, options=fit_opts)
         beta_fit = sbounds.upper_peak
-        d_fits = [f.system for f in fit_block_scales(sbounds, orders, opts.dk)]
-        pa = augment_dg(problem, d_fits, g_scalings(sbounds, beta_fit, opts), beta_fit)
-        hres = hinf_synthesis(pa, problem.nmeas, problem.ncon, replace(opts.dk.hinf, gamma_max=2.0))
-        if not hres.success or hres.controller is None:
-            message = f"iteration {it + 1}: H-infinity step failed: {hres.message}"
+        fits = fit_block_scales(sbounds, orders, opts.dk)
+        d_fits = [f.system for f in fits]
+        accepted = None
+        for t in opts.g_steps:
+            hn = g_scalings(sbounds, beta_fit, opts, t)
+            gamma_old = float(
+                np.max(
+                    np.linalg.norm(scaled_response(m, problem, d_fits, hn, beta_fit, w), ord=2, axis=(1, 2))
+                )
+            )
+            pa = augment_dg(problem, d_fits, hn, beta_fit)
+            hopts = replace(opts.dk.hinf, gamma_max=min(max(2.0, 1.5 * gamma_old), opts.dk.hinf.gamma_cap))
+            hres = hinf_synthesis(pa, problem.nmeas, problem.ncon, hopts)
+            if not hres.success or hres.controller is None:
+                continue
+            nb = _mixed_bounds(problem, hres.controller, w, mu_opts)
+            if nb.upper_peak < bounds.upper_peak * (1.0 - opts.improvement_tol):
+                accepted = (t, hres, nb, gamma_old)
+                break
+        if accepted is None:
+            message = (
+                f"stopped at iteration {it}: no G factor in {opts.g_steps} lowered the mixed mu peak "
+                f"by {opts.improvement_tol:g}"
+            )
             break
-        k, gamma = hres.controller, hres.gamma
-    assert best is not None
-    return SynthesisResult(True, message, best[1], best[0], tuple(history), best[2], (), "dgk")
+        t, hres, bounds, gamma_old = accepted
+        assert hres.controller is not None
+        k = hres.controller
+        steps.append(f"t={t:g} (scaled norm {gamma_old:.3f} -> {hres.gamma:.3f})")
+        history.append(
+            IterationRecord(
+                it,
+                hres.gamma,
+                bounds.upper_peak,
+                float(bounds.peak_freq_rad_s or 0.0),
+                int(k.nstates),
+                tuple(f.order for f in fits),
+            )
+        )
+    if steps:
+        message += "; steps: " + ", ".join(steps)
+    return SynthesisResult(True, message, k, bounds.upper_peak, tuple(history), bounds, (), "dgk")

@@ -32,6 +32,26 @@ def parse_assignments(items: list[str] | None, *, option: str = "--set") -> dict
     return out
 
 
+def parse_settings(items: list[str] | None, *, option: str = "--set") -> dict[str, float | str | bool]:
+    """Law settings ``["pd.kp=1400", "mu.controller_file=k.npz"]``: numbers as float, ``true``/``false``
+    as bool, anything else as text (a file name); the error names the bad item."""
+    out: dict[str, float | str | bool] = {}
+    for item in items or []:
+        name, sep, value = item.partition("=")
+        if not sep or not name or not value:
+            raise CliError(f"{option} {item!r}: expected name=value")
+        try:
+            number = float(value)
+        except ValueError:
+            lowered = value.strip().lower()
+            out[name.strip()] = lowered == "true" if lowered in ("true", "false") else value
+            continue
+        if not math.isfinite(number):
+            raise CliError(f"{option} {item!r}: the value must be finite")
+        out[name.strip()] = number
+    return out
+
+
 def jsonable(value: Any) -> Any:
     """numpy arrays/scalars and complex numbers to plain JSON types ([re, im] for complex)."""
     if isinstance(value, Mapping):

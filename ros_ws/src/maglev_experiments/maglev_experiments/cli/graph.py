@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 from ament_index_python.packages import get_package_prefix
 
-from maglev_experiments.cli.common import CliError, emit, parse_assignments, progress
+from maglev_experiments.cli.common import CliError, emit, parse_settings, progress
 from maglev_experiments.graph import GraphOptions, run_graph
 
 
@@ -37,8 +37,42 @@ def node_commands(options: GraphOptions) -> list[list[str]]:
              *p("duration_s", float(options.duration_s)), *p("initial_gap_offset_m", options.initial_gap_offset_m)]
     ctrl = [executable("maglev_control", "controller"), "--ros-args", *common, *p("controller", options.controller)]
     for k, v in options.controller_settings.items():
-        ctrl += p(k, float(v))
+        ctrl += p(k, v if isinstance(v, str | bool) else float(v))
     return [plant, ctrl]
+
+
+def refuse_if_a_plant_runs(wait_s: float = 1.0, listen_s: float = 0.6) -> None:
+    """CliError if a live ``maglev_plant`` is on this domain (two plants break each other's lock-step).
+
+    Discovery keeps a plant that exited listed for its lease time, so a plant seen in the graph
+    counts only if its ``gap`` topic is heard within ``listen_s`` (a lock-step plant re-sends its
+    last sample every 0.25 s while it waits).
+    """
+    import rclpy
+    from maglev_interfaces.msg import GapMeasurement
+    from rclpy.context import Context
+
+    from maglev_experiments.session import plant_running
+    from maglev_plant.plant_node import DATA_QOS
+    from maglev_plant.ros_spin import make_executor, spin_until
+
+    context = Context()
+    rclpy.init(context=context)
+    try:
+        node = rclpy.create_node("maglev_up_probe", context=context)
+        executor = make_executor(context)
+        executor.add_node(node)
+        if not plant_running(node, executor, "maglev_plant", wait_s):
+            return
+        heard: list[bool] = []
+        node.create_subscription(GapMeasurement, "gap", lambda _data: heard.append(True), DATA_QOS, raw=True)
+        spin_until(executor, lambda: bool(heard), timeout_s=listen_s)
+        if heard:
+            domain = os.environ.get("ROS_DOMAIN_ID", "0")
+            raise CliError(f"a maglev_plant already runs on ROS_DOMAIN_ID={domain}: one rig per domain "
+                           "(stop it, or start this one with another ROS_DOMAIN_ID)")
+    finally:
+        context.try_shutdown()
 
 
 def up_separate(options: GraphOptions) -> dict[str, Any]:
@@ -83,7 +117,7 @@ def up_inprocess(options: GraphOptions, show_progress: bool) -> dict[str, Any]:
 
 
 def _options(args: argparse.Namespace) -> GraphOptions:
-    settings = parse_assignments(args.set)
+    settings = parse_settings(args.set)
     return GraphOptions(model=args.model, params=args.params or "", controller=args.controller, rate_hz=args.rate,
                         mode=args.mode, duration_s=args.duration, controller_settings=settings,
                         initial_gap_offset_m=args.initial_offset_mm * 1e-3)
@@ -91,6 +125,7 @@ def _options(args: argparse.Namespace) -> GraphOptions:
 
 def _handle_up(args: argparse.Namespace) -> int:
     options = _options(args)
+    refuse_if_a_plant_runs()
     if args.processes == "separate":
         result = up_separate(options)
     else:
@@ -100,10 +135,11 @@ def _handle_up(args: argparse.Namespace) -> int:
 
 
 def add_graph_arguments(p: argparse.ArgumentParser, *, duration_default: float) -> None:
-    p.add_argument("--model", default="ball_inoue", help="plant model: ball_inoue | ball_hata")
+    p.add_argument("--model", default="ball_inoue", help="plant model: ball_inoue | ball_hata | plate_hasegawa")
     p.add_argument("--params", default=None, help="parameter set name or YAML file")
     p.add_argument("--controller", default="pd", help="initial control law (pd, lqr, ...)")
-    p.add_argument("--set", action="append", metavar="LAW.SETTING=VALUE", help="law setting, e.g. pd.kp=1400")
+    p.add_argument("--set", action="append", metavar="LAW.SETTING=VALUE",
+                   help="law setting (SI units, see 'maglev param list'), e.g. pd.kp=1400 or mu.controller_file=k.npz")
     p.add_argument("--rate", type=float, default=1000.0, help="sample rate, Hz")
     p.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep",
                    help="lockstep: deterministic, as fast as the graph goes; realtime: wall-clock timer")

@@ -20,6 +20,7 @@ COMMAND_MODULES = (
     "maglev_experiments.cli.orbits",
     "maglev_experiments.cli.mu",
     "maglev_experiments.cli.repro",
+    "maglev_experiments.cli.trials",
 )
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import inspect
 from pathlib import Path
 from typing import Any
 
@@ -19,6 +20,12 @@ def repro(paper: str, out_dir: Path, **options: Any) -> dict[str, Any]:
         if exc.name != PAPERS[paper]:
             raise
         raise CliError(f"the {paper} reproduction is not part of this version yet") from None
+    params = inspect.signature(module.run).parameters
+    if not any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
+        unknown = [name for name in options if name not in params]
+        if unknown:
+            flags = ", ".join("--" + ("no-flights" if n == "flights" else n.replace("_", "-")) for n in unknown)
+            raise CliError(f"{paper}: option(s) {flags} do not apply to this paper")
     out_dir.mkdir(parents=True, exist_ok=True)
     try:
         return dict(module.run(out_dir, **options))
@@ -29,7 +36,17 @@ def repro(paper: str, out_dir: Path, **options: Any) -> dict[str, Any]:
 
 
 def _handle(args: argparse.Namespace) -> int:
-    options = {"flights": False} if args.no_flights else {}
+    options: dict[str, Any] = {"flights": False} if args.no_flights else {}
+    if args.trials is not None:
+        if args.trials < 1:
+            raise CliError(f"--trials: must be >= 1, not {args.trials}")
+        options["trials"] = args.trials
+    if args.workers is not None:
+        if args.workers < 1:
+            raise CliError(f"--workers: must be >= 1, not {args.workers}")
+        options["workers"] = args.workers
+    if args.scheduler is not None:
+        options["scheduler"] = args.scheduler
     result = repro(args.paper, Path(args.out), **options)
     emit(result, args.json, lambda r: "\n".join(f"{k}: {v}" for k, v in r.items()))
     return 0
@@ -44,5 +61,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", default="out/repro", help="output directory (default out/repro)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--no-flights", action="store_true",
-                   help="hata1998: design and analysis only, without the plant-node flights (about 4 min)")
+                   help="hata1998: design and analysis only, without the plant-node flights (about 6 min)")
+    p.add_argument("--trials", type=int, metavar="N",
+                   help="hasegawa2006: randomised impulse trials per case (count; default 20)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="hasegawa2006: where the trials run: 'local' (process pool, default), 'serial', "
+                   "or a Dask scheduler address such as tcp://host:8786")
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="hasegawa2006: processes of the local pool (count; default: CPUs)")
     p.set_defaults(handler=_handle)

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from maglev_control.controller import LinearController
+from maglev_control.controller import LinearController, recentred
 from maglev_experiments.runner import design
 from maglev_experiments.trials.conditions import TrialConditions, draw_conditions, pulse_samples
 from maglev_experiments.trials.errors import TrialSpecError
@@ -143,7 +143,13 @@ def nominal(spec: TrialSpec) -> Nominal:
     key = spec.design_key()
     if key not in _NOMINAL:
         model = load_model(spec.model, spec.parameter_set, dict(spec.overrides))
-        controller = design(model, spec.law, spec.rate_hz, spec.settings_dict())
+        if spec.design_overrides is None:
+            controller = design(model, spec.law, spec.rate_hz, spec.settings_dict())
+        else:  # designed on another plant (e.g. the 0.3 mm plate), flown on this one
+            designed_on = load_model(spec.model, spec.parameter_set, dict(spec.design_overrides))
+            controller = design(designed_on, spec.law, spec.rate_hz, spec.settings_dict())
+            if spec.bias == "levitated":
+                controller = recentred(controller, model.linearize())
         setpoint = np.asarray(model.gaps_m(model.equilibrium()[0]), dtype=float)
         _NOMINAL[key] = Nominal(model, controller, setpoint)
     return _NOMINAL[key]

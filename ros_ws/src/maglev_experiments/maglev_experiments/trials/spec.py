@@ -154,6 +154,12 @@ class TrialSpec:
         Settings of the law (stored as sorted pairs).
     controller_file : str or None
         A controller file for the file laws (``hinf``, ``mu``): the ``controller_file`` setting.
+    design_overrides : mapping or None
+        Overrides of the model the law is designed on (``None``: ``overrides``): a design for one
+        plant flown on another, e.g. ``{"thickness_m": 3e-4}`` with ``overrides={"thickness_m": 1.8e-4}``.
+    bias : {"levitated", "design"}
+        Operating point of a law designed on another plant: ``"levitated"`` re-centres it on the
+        simulated plant's equilibrium (its bias voltages), ``"design"`` keeps the design plant's.
     randomisation : Randomisation
     seed : int
         Non-negative campaign seed.
@@ -170,11 +176,17 @@ class TrialSpec:
     overrides: Pairs = field(default=())
     law_settings: Pairs = field(default=())
     controller_file: str | None = None
+    design_overrides: Pairs | None = None
+    bias: str = "levitated"
     randomisation: Randomisation = field(default_factory=Randomisation)
     seed: int = 0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "overrides", _pairs("overrides", self.overrides))
+        if self.design_overrides is not None:
+            object.__setattr__(self, "design_overrides", _pairs("design_overrides", self.design_overrides))
+        if self.bias not in ("levitated", "design"):
+            raise TrialSpecError("bias", f"must be 'levitated' or 'design', not {self.bias!r}")
         object.__setattr__(self, "law_settings", _pairs("law_settings", self.law_settings))
         if not isinstance(self.impulse, ImpulseSpec):
             raise TrialSpecError("impulse", f"must be an ImpulseSpec, not {type(self.impulse).__name__}")
@@ -217,9 +229,10 @@ class TrialSpec:
         except UnknownLawError as exc:
             raise TrialSpecError("law", str(exc).strip("'\"")) from None
         known = {f.name: f for f in dataclasses.fields(cls.params_type)}
-        for key, _ in self.overrides:
-            if key not in known:
-                raise TrialSpecError(f"overrides.{key}", f"is no parameter of {cls.params_type.__name__}")
+        for group in ("overrides", "design_overrides"):
+            for key, _ in getattr(self, group) or ():
+                if key not in known:
+                    raise TrialSpecError(f"{group}.{key}", f"is no parameter of {cls.params_type.__name__}")
         name = self.randomisation.resistance_field
         if name is not None and name not in known:
             raise TrialSpecError("randomisation.resistance_field",
@@ -245,7 +258,8 @@ class TrialSpec:
 
     def design_key(self) -> str:
         """JSON of the fields the nominal design depends on (a per-process cache key)."""
-        keys = ("model", "parameter_set", "overrides", "law", "law_settings", "controller_file", "rate_hz")
+        keys = ("model", "parameter_set", "overrides", "design_overrides", "bias", "law", "law_settings",
+                "controller_file", "rate_hz")
         d = self.to_dict()
         return json.dumps({k: d[k] for k in keys}, sort_keys=True)
 
@@ -254,6 +268,7 @@ class TrialSpec:
         """JSON-able form; ``TrialSpec.from_dict(spec.to_dict()) == spec``."""
         d = dataclasses.asdict(self)
         d["overrides"] = dict(self.overrides)
+        d["design_overrides"] = None if self.design_overrides is None else dict(self.design_overrides)
         d["law_settings"] = dict(self.law_settings)
         return d
 

@@ -1,0 +1,148 @@
+"""``maglev trials run``: randomised impulse trials of any model and law (success rate, settling time)."""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from maglev_experiments.cli.common import CliError, emit, parse_assignments
+from maglev_experiments.trials import ImpulseSpec, Randomisation, SchedulerError, TrialSpec, TrialSpecError, run_trials
+
+# TrialSpec fields whose option is not ``--`` + the field name with dashes.
+_OPTION = {"impulse": "--impulse", "parameter_set": "--params", "overrides": "--set", "law_settings": "--law-set",
+           "sensor_noise_std_m": "--noise-m", "initial_gap_offset_m": "--offset-m",
+           "impulse_jitter_samples": "--jitter"}
+
+
+def option_of(field: str) -> str:
+    """The CLI option of a ``TrialSpecError`` field (``"randomisation.sensor_noise_std_m"`` -> ``--noise-m``)."""
+    head, _, tail = field.partition(".")
+    if head in ("overrides", "law_settings"):
+        return f"{_OPTION[head]} {tail}".rstrip()
+    name = tail or head
+    return _OPTION.get(name, "--" + name.replace("_", "-"))
+
+
+def trials_run(*, model: str, params: str | None, overrides: Mapping[str, float], law: str,
+               law_settings: Mapping[str, float], controller_file: str | None, impulse: float, pulse_s: float,
+               at_s: float, target: str, band_m: float, hold_s: float, duration_s: float, rate_hz: float, n: int,
+               noise_m: float, offset_m: float, jitter: bool, resistance_drift: float,
+               resistance_field: str | None, seed: int, scheduler: str, workers: int | None,
+               csv: Path | None, quiet: bool) -> dict[str, Any]:
+    """Run ``n`` trials (units as the option names say) and return the summary with the spec and wall time."""
+    spec = TrialSpec(
+        model=model, law=law, rate_hz=rate_hz, duration_s=duration_s,
+        impulse=ImpulseSpec(impulse, pulse_s=pulse_s, at_s=at_s, target=target),  # type: ignore[arg-type]
+        band_m=band_m, hold_s=hold_s, parameter_set=params, overrides=dict(overrides),
+        law_settings=dict(law_settings), controller_file=controller_file,
+        randomisation=Randomisation(sensor_noise_std_m=noise_m, initial_gap_offset_m=offset_m,
+                                    impulse_jitter_samples=1.0 if jitter else 0.0,
+                                    resistance_drift=resistance_drift, resistance_field=resistance_field),
+        seed=seed,
+    )
+    ts = run_trials(spec, n, scheduler=scheduler, workers=workers, progress=(lambda *a: None) if quiet else None)
+    out: dict[str, Any] = {"summary": ts.summary.to_dict(), "scheduler": ts.scheduler, "wall_s": ts.wall_s,
+                           "spec": spec.to_dict()}
+    if csv is not None:
+        out["csv"] = str(ts.write_csv(csv))
+    return out
+
+
+def _text(r: Mapping[str, Any]) -> str:
+    s = r["summary"]
+
+    def sec(v: float | None) -> str:
+        return "-" if v is None else f"{v:.4f} s"
+
+    lines = [f"trials: {s['n_trials']} on {r['scheduler']} in {r['wall_s']:.1f} s",
+             f"success_rate: {s['success_rate']:.3f} ({s['n_success']}/{s['n_trials']}); failures "
+             + ", ".join(f"{k} {v}" for k, v in s["failures"].items()),
+             f"settling median {sec(s['settling_median_s'])}, q1 {sec(s['settling_q1_s'])}, "
+             f"q3 {sec(s['settling_q3_s'])}"]
+    if s["peak_deviation_median_m"] is not None:
+        lines.append(f"peak deviation median {s['peak_deviation_median_m'] * 1e3:.4f} mm")
+    if "csv" in r:
+        lines.append(f"csv: {r['csv']}")
+    return "\n".join(lines)
+
+
+def _handle(args: argparse.Namespace) -> int:
+    if args.n < 1:
+        raise CliError(f"--n: must be >= 1, not {args.n}")
+    if args.workers is not None and args.workers < 1:
+        raise CliError(f"--workers: must be >= 1, not {args.workers}")
+    if args.seed < 0:
+        raise CliError(f"--seed: must be >= 0, not {args.seed}")
+    if args.resistance_drift and not args.resistance_field:
+        raise CliError("--resistance-field: needed with --resistance-drift (the model's coil-resistance parameter)")
+    try:
+        result = _run(args)
+    except TrialSpecError as exc:
+        message = str(exc).partition(": ")[2] or str(exc)
+        raise CliError(f"{option_of(exc.field)}: {message}") from None
+    except SchedulerError as exc:
+        raise CliError(f"--{exc}" if str(exc).startswith("scheduler:") else str(exc)) from None
+    emit(result, args.json, _text)
+    return 0
+
+
+def _run(args: argparse.Namespace) -> dict[str, Any]:
+    return trials_run(
+        model=args.model, params=args.params, overrides=parse_assignments(args.set),
+        law=args.law, law_settings=parse_assignments(args.law_set, option="--law-set"),
+        controller_file=args.controller_file, impulse=args.impulse, pulse_s=args.pulse_s, at_s=args.at_s,
+        target=args.target, band_m=args.band_m, hold_s=args.hold_s, duration_s=args.duration_s,
+        rate_hz=args.rate_hz, n=args.n, noise_m=args.noise_m, offset_m=args.offset_m, jitter=args.jitter,
+        resistance_drift=args.resistance_drift, resistance_field=args.resistance_field, seed=args.seed,
+        scheduler=args.scheduler, workers=args.workers, csv=None if args.csv is None else Path(args.csv),
+        quiet=args.json,
+    )
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("trials", help="Monte-Carlo impulse trials (success rate, settling time)",
+                              description="Randomised impulse trials of a closed loop (Hasegawa et al. 2006, "
+                              "sec. 6.3): success = no contact or drop and every gap settled into the band.")
+    sub = p.add_subparsers(dest="trials_command", metavar="SUBCOMMAND", required=True)
+    r = sub.add_parser("run", help="run N trials and print the summary",
+                       description="Design LAW once on the nominal MODEL, then run N trials, trial i with "
+                       "conditions drawn from default_rng([seed, i]); identical results on every scheduler.")
+    r.add_argument("--model", required=True, help="registered plant model (e.g. ball_hata, plate_hasegawa)")
+    r.add_argument("--params", help="parameter set name or YAML path (default: the model's)")
+    r.add_argument("--set", action="append", metavar="FIELD=VALUE",
+                   help="model parameter override in SI units (repeatable), e.g. thickness_m=0.18e-3")
+    r.add_argument("--law", required=True, help="registered control law (pd, lqr, hinf, mu, ...)")
+    r.add_argument("--law-set", action="append", metavar="K=V",
+                   help="law setting (repeatable; units as `maglev controller laws` lists them)")
+    r.add_argument("--controller-file", help="controller file for the file laws (hinf, mu)")
+    r.add_argument("--impulse", type=float, required=True, metavar="V_S",
+                   help="pulse area on every actuator input, in the command's unit times s (V s or A s); "
+                   "with --target voice_coil a force impulse in N s")
+    r.add_argument("--pulse-s", type=float, default=0.002, metavar="S", help="pulse length, s (default 0.002)")
+    r.add_argument("--at-s", type=float, default=0.1, metavar="S", help="pulse start, s (default 0.1)")
+    r.add_argument("--target", choices=("actuators", "voice_coil"), default="actuators",
+                   help="where the pulse acts (default actuators)")
+    r.add_argument("--band-m", type=float, required=True, metavar="M",
+                   help="settling band half-width around every set-point gap, m")
+    r.add_argument("--hold-s", type=float, default=0.2, metavar="S",
+                   help="required final stay inside the band, s (default 0.2)")
+    r.add_argument("--duration-s", type=float, required=True, metavar="S", help="plant time per trial, s")
+    r.add_argument("--rate-hz", type=float, required=True, metavar="HZ", help="loop sample rate, Hz")
+    r.add_argument("--n", type=int, required=True, metavar="N", help="number of trials (count)")
+    r.add_argument("--noise-m", type=float, default=0.0, metavar="M", help="gap sensor noise std, m (default 0)")
+    r.add_argument("--offset-m", type=float, default=0.0, metavar="M",
+                   help="half-width of the uniform initial gap offsets, m (default 0)")
+    r.add_argument("--jitter", action="store_true", help="delay the pulse by U[0, 1) sample periods")
+    r.add_argument("--resistance-drift", type=float, default=0.0, metavar="F",
+                   help="half-width of the uniform relative coil-resistance drift, fraction <= 0.05 (default 0)")
+    r.add_argument("--resistance-field", metavar="NAME",
+                   help="model parameter holding the coil resistance, ohm (e.g. resistance_ohm)")
+    r.add_argument("--seed", type=int, default=0, metavar="N", help="campaign seed, >= 0 (default 0)")
+    r.add_argument("--scheduler", default="local", metavar="local|serial|ADDRESS",
+                   help="'local' process pool (default), 'serial', or a Dask address (tcp://host:8786)")
+    r.add_argument("--workers", type=int, metavar="N", help="processes of the local pool (count; default CPUs)")
+    r.add_argument("--csv", metavar="FILE", help="write one row per trial to FILE")
+    r.add_argument("--json", action="store_true", help="print the result as JSON (and no progress bar)")
+    r.set_defaults(handler=_handle)

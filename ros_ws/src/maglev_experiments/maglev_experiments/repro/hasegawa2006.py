@@ -1,0 +1,177 @@
+"""``maglev repro hasegawa2006``: Hasegawa et al. (2006) sec. 6 on the toolkit's ``plate_hasegawa`` model.
+
+:func:`run` designs the mu controller (eq. 10, Wzm 11, Wza 12, 4 D-K iterations; controller file under
+``controllers/``) and the LQR (Q = I, R = I) on the 0.3 mm plate, checks the additive cover (14), plots
+the weights (Figs. 7, 8), sizes the impulse on all pair voltages for a 1.0 mm plate-centre half amplitude
+(sec. 6.3) on the 0.3 mm plate with mu, and runs both controllers on the 0.3 and 0.18 mm plates: one
+nominal transient each (Figs. 9, 10) and ``trials`` randomised trials each (success rate, settling time;
+CSV per case). ``report.md`` puts the paper's numbers next to ours; ``report.json`` holds the summary.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from maglev_experiments.repro import hasegawa_cases as hc
+from maglev_experiments.repro.hasegawa_plots import plot_transients, plot_weights
+from maglev_experiments.repro.hasegawa_report import report_text
+from maglev_experiments.runner import design
+from maglev_experiments.trials import ImpulseSpec, Randomisation, TrialSpec, run_trials
+
+__all__ = ["PAPER", "run"]
+
+#: Sec. 6.3: settling times read from Figs. 9, 10 (s) and the share of trials reaching steady levitation.
+PAPER = {
+    "settling_s": {"mu 0.30 mm": 1.4, "lqr 0.30 mm": 1.6, "mu 0.18 mm": 1.6, "lqr 0.18 mm": 4.7},
+    "success_rate": {"mu 0.18 mm": 1.0, "lqr 0.18 mm": 0.3},
+}
+THICKNESSES_M = (hc.DESIGN_THICKNESS_M, hc.TEST_THICKNESS_M)
+
+
+def _case(law: str, thickness_m: float) -> str:
+    return f"{law} {thickness_m * 1e3:.2f} mm"
+
+
+def _designs(out: Path, dk_iterations: int, rate_hz: float) -> tuple[dict[str, Any], dict[str, Any]]:
+    from maglev_control.robust import hasegawa2006 as hz
+
+    path = out / "controllers" / "plate_mu.npz"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    started = time.perf_counter()
+    mu = hz.design_plate_mu(path, max_iter=dk_iterations, rate_hz=rate_hz)
+    info: dict[str, Any] = {
+        "success": mu.success, "message": mu.message, "full_order": mu.full_order, "order": mu.order,
+        "rs_peak": mu.rs_peak, "rp_peak": mu.rp_peak, "design_s": time.perf_counter() - started,
+        "history": [{"iteration": h.iteration, "peak_mu": h.peak_mu, "gamma": h.gamma,
+                     "controller_order": h.controller_order} for h in mu.history],
+        "controller_file": None if mu.path is None else str(mu.path),
+        "cover_check": [{"thickness_m": c.thickness_m, "entry_ratio": c.entry_ratio, "sigma_ratio": c.sigma_ratio,
+                         "worst_freq_rad_s": c.worst_freq_rad_s, "holds": c.holds}
+                        for c in hz.uncertainty_check()],
+    }
+    nominal = hc.plate(hc.DESIGN_THICKNESS_M)
+    controllers = {"lqr": design(nominal, "lqr", rate_hz, hc.LQR_SETTINGS)}
+    if mu.success and mu.path is not None:
+        controllers["mu"] = design(nominal, "mu", rate_hz, {"controller_file": str(mu.path)})
+    return info, controllers
+
+
+def _weights(out: Path) -> dict[str, str]:
+    from maglev_control.robust import hasegawa2006 as hz
+
+    return {
+        "fig7": str(plot_weights(out / "fig7_wzm.png", [hz.wzm()[0], hz.wzm()[4]], ["Wzm1..4", "Wzm5"],
+                                 "Fig. 7: performance weights Wzm (eq. 11)")),
+        "fig8": str(plot_weights(out / "fig8_wza.png", [hz.wza()[0], hz.wza()[4]], ["Wza1..4", "Wza5"],
+                                 "Fig. 8: additive-uncertainty weights Wza (eq. 12)")),
+    }
+
+
+def _transient_dict(tr: hc.Transient) -> dict[str, Any]:
+    return {"settling_time_s": tr.settling_time_s, "peak_centre_m": tr.peak_centre_m,
+            "final_gap_m": tr.final_gap_m.tolist(), "events": [f"{k}:{e}" for k, e in tr.events[:4]]}
+
+
+def run(out_dir: str | Path, *, trials: int = 20, scheduler: Any = "local", workers: int | None = None,
+        seed: int = 0, band_m: float = 1e-4, duration_s: float = 6.0, rate_hz: float = 1000.0,
+        at_s: float = 1.0, pulse_s: float = 0.005, hold_s: float = 0.5, dk_iterations: int = 4,
+        noise_std_m: float = 5e-6, offset_m: float = 0.2e-3, resistance_drift: float = 0.05,
+        bias: hc.Bias = "levitated", progress: bool = True) -> dict[str, Any]:
+    """Run the reproduction into ``out_dir``; returns the JSON-able summary (numbers and file paths).
+
+    Parameters
+    ----------
+    trials : int
+        Randomised trials per case (4 cases: mu / LQR on the 0.3 / 0.18 mm plate).
+    scheduler : {"local", "serial"}, str or distributed.Client
+        Where the trials run (a string with ``:`` is a Dask scheduler address); ``workers`` local processes.
+    band_m : float
+        Settling band around the 5 mm gap (every sensor gap), m. Default 0.1 mm: 10 % of the 1 mm
+        impulse half amplitude, 2 % of the gap, 20 x the sensor noise.
+    duration_s, rate_hz, at_s, pulse_s, hold_s : float
+        Run length (s), loop rate (Hz), impulse start (s; paper: 1 s), pulse length (s), final stay in band (s).
+    dk_iterations : int
+        D-K iterations of the mu design (paper: 4).
+    noise_std_m, offset_m, resistance_drift : float
+        Trial randomisation: gap noise std (m), initial gap offsets +-offset_m (m), coil-resistance drift
+        (+- fraction); the impulse start jitters within one sample.
+    bias : {"levitated", "design"}
+        Operating point of the 0.3 mm controllers on the 0.18 mm plate (:mod:`.hasegawa_cases`).
+    """
+    if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
+        raise ValueError(f"trials: must be a whole number >= 1, not {trials!r}")
+    if not (np.isfinite(band_m) and band_m > 0):
+        raise ValueError(f"band_m: must be positive, not {band_m!r}")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    started = time.perf_counter()
+    summary: dict[str, Any] = {"paper": PAPER, "options": {
+        "trials": trials, "scheduler": str(scheduler), "workers": workers, "seed": seed, "band_m": band_m,
+        "duration_s": duration_s, "rate_hz": rate_hz, "at_s": at_s, "pulse_s": pulse_s, "hold_s": hold_s,
+        "dk_iterations": dk_iterations, "noise_std_m": noise_std_m, "offset_m": offset_m,
+        "resistance_drift": resistance_drift, "bias": bias}}
+    summary["mu_design"], controllers = _designs(out, dk_iterations, rate_hz)
+    summary["figures"] = _weights(out)
+    if "mu" not in controllers:
+        summary["message"] = f"mu design failed: {summary['mu_design']['message']}"
+        return _finish(out, summary, started)
+    sizing = hc.size_impulse(hc.plate(hc.DESIGN_THICKNESS_M), controllers["mu"], pulse_s=pulse_s, at_s=at_s,
+                             window_s=min(1.0, duration_s - at_s), rate_hz=rate_hz)
+    summary["impulse"] = {"success": sizing.success, "message": sizing.message, "impulse_v_s": sizing.impulse_v_s,
+                          "peak_m": sizing.peak_m, "pulse_s": pulse_s, "at_s": at_s}
+    kw = {"impulse_v_s": sizing.impulse_v_s, "pulse_s": pulse_s, "at_s": at_s, "duration_s": duration_s,
+          "rate_hz": rate_hz, "band_m": band_m, "hold_s": hold_s}
+    cases: dict[str, Any] = {}
+    other = "design" if bias == "levitated" else "levitated"
+    for h in THICKNESSES_M:
+        model = hc.plate(h)
+        runs = {law: hc.transient(model, hc.recentre(controllers[law], model, bias), **kw) for law in ("mu", "lqr")}
+        fig = "fig9" if h == hc.DESIGN_THICKNESS_M else "fig10"
+        summary["figures"][fig] = str(plot_transients(
+            out / f"{fig}_h{h * 1e3:.2f}mm.png", {"mu-synthesis": runs["mu"], "LQR (Q = I, R = I)": runs["lqr"]},
+            f"{'Fig. 9' if fig == 'fig9' else 'Fig. 10'}: h = {h * 1e3:.2f} mm, impulse "
+            f"{sizing.impulse_v_s:.4g} V s at {at_s} s", band_m=band_m))
+        for law, tr in runs.items():
+            cases[_case(law, h)] = {"law": law, "thickness_m": h, "nominal": _transient_dict(tr)}
+            if h != hc.DESIGN_THICKNESS_M:
+                alt = hc.transient(model, hc.recentre(controllers[law], model, other), **kw)
+                cases[_case(law, h)][f"nominal_bias_{other}"] = _transient_dict(alt)
+    randomisation = Randomisation(sensor_noise_std_m=noise_std_m, initial_gap_offset_m=offset_m,
+                                  impulse_jitter_samples=1.0, resistance_drift=resistance_drift,
+                                  resistance_field="resistance_ohm" if resistance_drift > 0 else None)
+    impulse = ImpulseSpec(sizing.impulse_v_s, pulse_s=pulse_s, at_s=at_s, target="actuators")
+    mu_file = summary["mu_design"]["controller_file"]
+    for case in cases.values():
+        law, h = case["law"], case["thickness_m"]
+        spec = TrialSpec(model="plate_hasegawa", law=law, rate_hz=rate_hz, duration_s=duration_s, impulse=impulse,
+                         band_m=band_m, hold_s=hold_s, overrides={"thickness_m": h},
+                         design_overrides={"thickness_m": hc.DESIGN_THICKNESS_M}, bias=bias,
+                         law_settings={} if law == "mu" else hc.LQR_SETTINGS,
+                         controller_file=mu_file if law == "mu" else None, randomisation=randomisation, seed=seed)
+        ts = run_trials(spec, trials, scheduler=scheduler, workers=workers,
+                        progress=None if progress else (lambda *a: None))
+        csv = ts.write_csv(out / f"trials_{law}_h{h * 1e3:.2f}mm.csv")
+        drift = {ok: [abs(r.conditions.resistance_scale - 1.0) for r in ts.results if r.success is ok]
+                 for ok in (True, False)}
+        case["trials"] = {**ts.summary.to_dict(), "csv": str(csv), "wall_s": ts.wall_s, "scheduler": ts.scheduler,
+                          "final_rms_median_m": float(np.median([r.final_rms_m for r in ts.results])),
+                          "messages": sorted({r.message.split(" at ")[0] for r in ts.results if not r.success}),
+                          "max_drift_success": max(drift[True], default=None),
+                          "min_drift_failure": min(drift[False], default=None)}
+    summary["cases"] = cases
+    summary["message"] = "ok"
+    return _finish(out, summary, started)
+
+
+def _finish(out: Path, summary: dict[str, Any], started: float) -> dict[str, Any]:
+    summary["wall_s"] = time.perf_counter() - started
+    summary["report"] = str(out / "report.md")
+    summary["json"] = str(out / "report.json")
+    (out / "report.md").write_text(report_text(summary), encoding="utf-8")
+    (out / "report.json").write_text(json.dumps(summary, indent=2, default=float), encoding="utf-8")
+    return summary

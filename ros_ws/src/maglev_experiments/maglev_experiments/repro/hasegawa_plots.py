@@ -1,0 +1,72 @@
+"""Figures of the Hasegawa (2006) reproduction: weights (Figs. 7, 8) and impulse transients (Figs. 9, 10)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import control as ct
+import numpy as np
+
+from maglev_experiments.repro.hasegawa_cases import Transient
+
+__all__ = ["plot_transients", "plot_weights"]
+
+
+def _plt():  # -> matplotlib.pyplot
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def plot_weights(path: Path, weights: Sequence[ct.TransferFunction], labels: Sequence[str], title: str,
+                 freq_rad_s: np.ndarray | None = None) -> Path:
+    """Bode magnitude (dB) and phase (deg) of ``weights``, one column per weight (paper: (a), (b))."""
+    plt = _plt()
+    w = np.logspace(-3, 6, 400) if freq_rad_s is None else freq_rad_s
+    fig, axes = plt.subplots(2, len(weights), figsize=(5 * len(weights), 5.5), squeeze=False)
+    for col, wt, label, tag in zip(axes.T, weights, labels, "abcdef", strict=False):
+        resp = np.asarray(ct.frequency_response(wt, w).complex).reshape(-1)
+        col[0].semilogx(w, 20 * np.log10(np.abs(resp)))
+        col[0].set_ylabel("magnitude (dB)")
+        col[0].set_title(f"({tag}) {label}")
+        col[1].semilogx(w, np.degrees(np.unwrap(np.angle(resp))))
+        col[1].set_ylabel("phase (deg)")
+        col[1].set_xlabel("frequency (rad/s)")
+        for ax in col:
+            ax.grid(True, which="both", lw=0.3)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_transients(path: Path, cases: Mapping[str, Transient], title: str, setpoint_m: float = 5e-3,
+                    band_m: float | None = None) -> Path:
+    """Plate-centre gap (top) and the 5 sensor gaps (bottom) vs time, one column per controller."""
+    plt = _plt()
+    fig, axes = plt.subplots(2, len(cases), figsize=(6 * len(cases), 6), squeeze=False, sharex=True)
+    for col, (name, tr), tag in zip(axes.T, cases.items(), "abcdef", strict=False):
+        col[0].plot(tr.time_s, tr.centre_gap_m * 1e3, lw=0.8)
+        col[0].set_ylabel("centre gap (mm)")
+        settle = "not settled" if tr.settling_time_s is None else f"settles {tr.settling_time_s:.3f} s"
+        col[0].set_title(f"({tag}) {name}: {settle}")
+        for c in range(tr.gap_m.shape[1]):
+            col[1].plot(tr.time_s, tr.gap_m[:, c] * 1e3, lw=0.7, label=f"gap {c + 1}")
+        col[1].set_ylabel("sensor gaps (mm)")
+        col[1].set_xlabel("time (s)")
+        col[1].legend(fontsize=7, ncol=5)
+        for ax in col:
+            if band_m is not None:
+                for s in (-1.0, 1.0):
+                    ax.axhline((setpoint_m + s * band_m) * 1e3, color="0.6", lw=0.5, ls="--")
+            ax.grid(True, lw=0.3)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

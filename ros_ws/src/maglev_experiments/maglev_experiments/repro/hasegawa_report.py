@@ -1,0 +1,145 @@
+"""``report.md`` of the Hasegawa (2006) reproduction, from the summary :func:`.hasegawa2006.run` returns."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+__all__ = ["report_text"]
+
+
+def _s(v: float | None, unit: str = "s", digits: int = 3) -> str:
+    return "-" if v is None else f"{v:.{digits}f} {unit}"
+
+
+def _mm(v: float | None) -> str:
+    return "-" if v is None else f"{v * 1e3:.3f} mm"
+
+
+def _pct(v: float | None) -> str:
+    return "-" if v is None else f"{100 * v:.0f} %"
+
+
+def _design_lines(d: Mapping[str, Any]) -> list[str]:
+    lines = ["## Designs (0.3 mm plate)", "",
+             f"mu-synthesis (eq. 10, Wzm eq. 11, Wza eq. 12, structure f5x5 f5x5): {d['message']} "
+             f"(order {d['full_order']} -> {d['order']} by balanced truncation); design {d['design_s']:.1f} s; "
+             f"file `{d['controller_file']}`.", "",
+             "| D-K iteration | gamma | peak mu | controller order |", "|---|---|---|---|"]
+    lines += [f"| {h['iteration']} | {h['gamma']:.4g} | {h['peak_mu']:.4g} | {h['controller_order']} |"
+              for h in d["history"]]
+    lines += ["", "Eq. (14) cover check |P_h - P_0.3| <= |Wza| (ratio <= 1 holds):", "",
+              "| h (mm) | max entry ratio | max sigma ratio | worst at (rad/s) | holds |", "|---|---|---|---|---|"]
+    lines += [f"| {c['thickness_m'] * 1e3:.3f} | {c['entry_ratio']:.3g} | {c['sigma_ratio']:.3g} | "
+              f"{c['worst_freq_rad_s']:.3g} | {c['holds']} |" for c in d["cover_check"]]
+    lines += ["", "LQR: the `lqr` law with Q = I, R = I (q_gap = q_velocity = q_current = r = 1, SI) on the "
+              "0.3 mm plate, steady-state current estimator.", ""]
+    return lines
+
+
+def _table(summary: Mapping[str, Any]) -> list[str]:
+    paper = summary["paper"]
+    lines = ["| case | paper settling | ours nominal | ours trials median [q1, q3] | paper success | "
+             "ours success | ours steady gaps (nominal) |", "|---|---|---|---|---|---|---|"]
+    for name, c in summary["cases"].items():
+        t, n = c["trials"], c["nominal"]
+        q = "-" if t["settling_median_s"] is None else (
+            f"{t['settling_median_s']:.3f} s [{t['settling_q1_s']:.3f}, {t['settling_q3_s']:.3f}]")
+        gaps = ", ".join(f"{g * 1e3:.3f}" for g in n["final_gap_m"])
+        lines.append(f"| {name} | {_s(paper['settling_s'].get(name), digits=1)} | {_s(n['settling_time_s'])} | {q} | "
+                     f"{_pct(paper['success_rate'].get(name))} | {_pct(t['success_rate'])} "
+                     f"({t['n_success']}/{t['n_trials']}) | {gaps} mm |")
+    return lines
+
+
+def _failures(cases: Mapping[str, Any]) -> str:
+    parts = []
+    for name, c in cases.items():
+        t = c["trials"]
+        kinds = ", ".join(f"{k} {v}" for k, v in t["failures"].items() if v) or "none"
+        ok, bad = t.get("max_drift_success"), t.get("min_drift_failure")
+        drift = "" if bad is None else (f"; successes had |resistance drift| <= {_pct3(ok)}, failures "
+                                        f">= {_pct3(bad)}")
+        parts.append(f"{name}: failures {kinds}{drift}")
+    return ("; ".join(parts) + ". Neither law has integral action, so a coil-resistance drift (fixed bias "
+            "voltage: the current and the force change with it) moves the steady gaps, by more than the band "
+            "beyond a drift of a few per cent; the lighter plate needs less force, so the same drift moves it "
+            "less. The paper's LQR difficulty at 0.18 mm (30 %) is not reproduced as such: our LQR fails at "
+            "0.18 mm only by this drift offset. The rig's unmodelled dynamics (above) and LQR's smaller "
+            "margins are the likely cause there.")
+
+
+def _pct3(v: float | None) -> str:
+    return "-" if v is None else f"{100 * v:.1f} %"
+
+
+def _differ(summary: Mapping[str, Any]) -> list[str]:
+    o, cases = summary["options"], summary["cases"]
+    other = "design" if o["bias"] == "levitated" else "levitated"
+    alt = {k: c[f"nominal_bias_{other}"] for k, c in cases.items() if f"nominal_bias_{other}" in c}
+    alt_text = "; ".join(
+        f"{k}: {'settles ' + _s(a['settling_time_s']) if a['settling_time_s'] is not None else 'never settles'}"
+        f" ({', '.join(a['events']) or 'no contact/drop'}; final gaps "
+        f"{', '.join(f'{g * 1e3:.2f}' for g in a['final_gap_m'])} mm)" for k, a in alt.items())
+    return [
+        "## Where and why they differ", "",
+        "* Settling times: ours are the time after the impulse until every sensor gap stays within "
+        f"5 mm +- {o['band_m'] * 1e3:.3g} mm. Our rig model has no unmodelled dynamics: no eddy-current "
+        "losses in the plate or the cores, no amplifier lag or current-loop bandwidth limit, no sensor "
+        "filter, no structural modes beyond the five modelled ones (the real 800 x 600 x 0.3 mm plate has "
+        "many more, lightly damped, that the impulse excites), no frame compliance. The paper's 1.4-4.7 s "
+        "are dominated by such slow, lightly damped motion; our nominal loops are well damped and settle "
+        "an order of magnitude faster. The Fig. 9/10 traces did not survive, so the paper's band is unknown.",
+        "* Robustness at 0.18 mm: with the controllers re-centred on the levitated plate's equilibrium "
+        "(bias = 'levitated': the bias voltages of the plate on the rig, as the toolkit's file laws do) the "
+        "linear loops of both controllers stay stable and well damped on the 0.18 mm plate (nominal runs "
+        "above; mu RS peak " f"{summary['mu_design']['rs_peak']:.3g}: the 0.18 mm plate is well inside the "
+        "covered set). What fails in our trials is the steady gap, not the levitation: " + _failures(cases),
+        f"* Fixed bias (bias = '{other}'): {alt_text}. With the 0.3 mm bias voltages the 40 % lighter plate "
+        "is pulled up; neither law has integral action, so it settles away from 5 mm or reaches the magnets "
+        "(contact at a 0.5 mm magnet gap, our choice). By the paper's definition (steady state = every gap "
+        "5 mm, sec. 6.3) such a run never reaches steady levitation.",
+        "* Our choices, not the paper's: magnet and sensor positions (the figure did not survive), the contact "
+        "gap (0.5 mm) and catcher (12 mm), the +-30 V amplifier and 12-bit DAC, the 16-bit ADC, the voltage-"
+        "driven plant with the current loop (k_i = 82.4 V/A) inside the mu controller, the impulse on all "
+        "pair voltages (V s over "
+        f"{o['pulse_s'] * 1e3:.3g} ms) rather than on the control currents, and the trial randomisation "
+        f"(sensor noise {o['noise_std_m'] * 1e6:.3g} um std, offsets +-{o['offset_m'] * 1e3:.3g} mm, "
+        f"one-sample jitter, resistance +-{100 * o['resistance_drift']:.3g} %).",
+        "* The LQR is Q = I, R = I in SI units as printed (eq. 18); we did not retune it to match mu's "
+        "standard deviation at 0.3 mm (sec. 6.2: the paper says it did); `tune_lqr_to_match_std` in "
+        "`maglev_control.robust.hasegawa2006` does that matching if wanted.",
+        "",
+    ]
+
+
+def report_text(summary: Mapping[str, Any]) -> str:
+    """Markdown report: designs, impulse sizing, the paper-vs-ours table, the differences."""
+    o = summary["options"]
+    lines = ["# Hasegawa et al. (2006) reproduction: thin steel plate, mu-synthesis vs LQR", "",
+             f"Wall time {summary['wall_s']:.1f} s. Loop {o['rate_hz']:.0f} Hz, {o['duration_s']} s per run, "
+             f"impulse at {o['at_s']} s; settling band 5 mm +- {o['band_m'] * 1e3:.3g} mm on every sensor "
+             f"gap, held {o['hold_s']} s; bias = '{o['bias']}'.", ""]
+    lines += _design_lines(summary["mu_design"])
+    figs = summary["figures"]
+    lines += [f"Fig. 7 (Wzm): `{figs['fig7']}`; Fig. 8 (Wza): `{figs['fig8']}`.", ""]
+    if summary.get("message") != "ok":
+        return "\n".join([*lines, f"**Stopped: {summary.get('message')}**", ""])
+    imp = summary["impulse"]
+    lqr = summary["cases"]["lqr 0.30 mm"]["nominal"]["peak_centre_m"]
+    lines += ["## Impulse (sec. 6.3)", "",
+              f"Sized by bisection on the 0.3 mm plate with mu for a 1.0 mm plate-centre half amplitude: "
+              f"{imp['impulse_v_s']:.5g} V s on every pair voltage over {imp['pulse_s'] * 1e3:.3g} ms at "
+              f"{imp['at_s']} s (peak {_mm(imp['peak_m'])}; {imp['message']}). The same impulse is used for "
+              f"every case; with it the LQR's 0.3 mm centre peak is {_mm(lqr)}.", "",
+              "## Paper vs ours", "",
+              f"Trials: {o['trials']} per case, seed {o['seed']}, sensor noise {o['noise_std_m'] * 1e6:.3g} um "
+              f"std (eddy-current sensors, < 1 % error over 5 mm, sec. 2), initial gap offsets "
+              f"+-{o['offset_m'] * 1e3:.3g} mm, impulse jitter < 1 sample, coil resistance "
+              f"+-{100 * o['resistance_drift']:.3g} %. Success = no contact or drop and every gap inside the band "
+              "for good (the paper: steady levitation at 5 mm). Settling statistics over successes.", ""]
+    lines += _table(summary)
+    lines += ["", f"Figs. 9 / 10: `{figs.get('fig9')}`, `{figs.get('fig10')}`; CSV per case: "
+              + ", ".join(f"`{c['trials']['csv']}`" for c in summary["cases"].values()), ""]
+    lines += _differ(summary)
+    return "\n".join(lines)

@@ -1,0 +1,65 @@
+"""``maglev trials run`` and the hasegawa2006 options of ``maglev repro``."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from maglev_experiments.cli.main import main
+from maglev_experiments.cli.trials import option_of
+
+BALL = ["trials", "run", "--model", "ball_hata", "--law", "lqr", "--impulse", "0.5", "--pulse-s", "0.002",
+        "--at-s", "0.1", "--band-m", "50e-6", "--hold-s", "0.1", "--duration-s", "0.6", "--rate-hz", "1000",
+        "--n", "3", "--scheduler", "serial"]
+
+
+def test_trials_run_json_prints_summary(capsys, tmp_path):
+    csv = tmp_path / "t.csv"
+    code = main([*BALL, "--noise-m", "1e-6", "--offset-m", "50e-6", "--jitter", "--resistance-drift", "0.05",
+                 "--resistance-field", "resistance_ohm", "--seed", "7", "--csv", str(csv), "--json"])
+    assert code == 0
+    out = json.loads(capsys.readouterr().out)
+    s = out["summary"]
+    assert s["n_trials"] == 3 and 0.0 <= s["success_rate"] <= 1.0
+    assert s["success_rate"] == s["n_success"] / 3
+    assert out["spec"]["randomisation"]["resistance_drift"] == 0.05
+    assert len(csv.read_text().splitlines()) == 4  # header + 3 trials
+
+
+@pytest.mark.parametrize(("extra", "option"), [
+    (["--band-m=-1"], "--band-m"),
+    (["--noise-m=-1e-6"], "--noise-m"),
+    (["--set", "no_such_field=1"], "--set no_such_field"),
+    (["--scheduler", "nowhere"], "--scheduler"),
+    (["--n", "0"], "--n"),
+    (["--resistance-drift", "0.2", "--resistance-field", "resistance_ohm"], "--resistance-drift"),
+    (["--resistance-drift", "0.02"], "--resistance-field"),
+])
+def test_bad_values_name_the_option(capsys, extra, option):
+    assert main([*BALL, *extra]) == 2
+    assert f"maglev trials: {option}" in capsys.readouterr().err
+
+
+def test_option_of_maps_spec_fields():
+    assert option_of("randomisation.initial_gap_offset_m") == "--offset-m"
+    assert option_of("impulse.pulse_s") == "--pulse-s"
+    assert option_of("duration_s") == "--duration-s"
+
+
+def test_repro_refuses_trial_options_for_other_papers(capsys):
+    assert main(["repro", "inoue2004", "--trials", "3"]) == 2
+    assert "--trials" in capsys.readouterr().err
+
+
+def test_repro_rejects_bad_counts(capsys):
+    assert main(["repro", "hasegawa2006", "--trials", "0"]) == 2
+    assert "--trials" in capsys.readouterr().err
+
+
+def test_help_lists_units(capsys):
+    with pytest.raises(SystemExit):
+        main(["trials", "run", "--help"])
+    text = capsys.readouterr().out
+    for unit in ("V s", "m (default 0)", "Hz", ", s"):
+        assert unit in text
