@@ -63,3 +63,16 @@ def test_help_lists_units(capsys):
     text = capsys.readouterr().out
     for unit in ("V s", "m (default 0)", "Hz", ", s"):
         assert unit in text
+
+
+@pytest.mark.parametrize(("success", "expected_rate"), [("setpoint", 0.0), ("steady", 1.0)])
+def test_design_flown_on_another_plant_from_the_cli(capsys, success, expected_rate):
+    # lqr designed for the 1.04 kg ball and kept at its bias, flown on a 0.90 kg ball: steady, but above 5 mm
+    code = main([*BALL, "--set", "mass_kg=0.90", "--design-set", "mass_kg=1.04", "--bias", "design",
+                 "--success", success, "--duration-s", "1.0", "--json"])
+    assert code == 0
+    out = json.loads(capsys.readouterr().out)
+    s = out["summary"]
+    assert s["success_rate"] == expected_rate and s["n_steady"] == 3
+    assert s["final_offset_median_m"] > 50e-6
+    assert out["spec"]["design_overrides"] == {"mass_kg": 1.04} and out["spec"]["bias"] == "design"

@@ -150,8 +150,11 @@ def test_a_design_flown_on_another_plant(bias: str) -> None:
     # re-centred on the lighter ball's bias voltage it levitates at 5 mm; with the design's bias it rises
     if bias == "levitated":
         assert result.success and result.final_rms_m < 5e-6
-    else:
+    else:  # steady levitation, but above the set point: a success only by the "steady" criterion
         assert not result.success and result.failure is FailureReason.NOT_SETTLED
+        assert result.steady and result.final_offset_m > spec.band_m and "steady" in result.message
+        steady = run_trial(dataclasses.replace(spec, success_criterion="steady"), 0)
+        assert steady.success and steady.final_offset_m == result.final_offset_m
 
 
 def test_design_overrides_name_the_bad_field() -> None:

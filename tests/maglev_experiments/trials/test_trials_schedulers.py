@@ -54,11 +54,11 @@ def test_dask_local_cluster_gives_the_serial_results(serial) -> None:
     assert on_client.scheduler.startswith("dask(")
 
 
-def test_default_progress_bar_writes_one_line_to_stderr(capsys) -> None:
+def test_default_progress_bar_writes_to_stderr(capsys) -> None:
     run_trials(hata_spec(), 2, scheduler="serial")
-    err = capsys.readouterr().err
-    assert err.startswith("\r[") and "] 2/2 ok 2 fail 0 " in err
-    assert err.endswith(" s\n") and err.count("\n") == 1  # one line, redrawn with carriage returns
+    err = capsys.readouterr().err  # captured: not a terminal, so a line per tenth (here per trial)
+    assert err.startswith("[") and "] 2/2 ok 2 fail 0 " in err and "\r" not in err
+    assert err.endswith(" s\n") and err.count("\n") == 2
 
 
 def test_unknown_scheduler_and_bad_arguments_raise() -> None:

@@ -12,6 +12,7 @@ from maglev_experiments.trials import ImpulseSpec, Randomisation, SchedulerError
 
 # TrialSpec fields whose option is not ``--`` + the field name with dashes.
 _OPTION = {"impulse": "--impulse", "parameter_set": "--params", "overrides": "--set", "law_settings": "--law-set",
+           "design_overrides": "--design-set", "success_criterion": "--success",
            "sensor_noise_std_m": "--noise-m", "initial_gap_offset_m": "--offset-m",
            "impulse_jitter_samples": "--jitter"}
 
@@ -19,7 +20,7 @@ _OPTION = {"impulse": "--impulse", "parameter_set": "--params", "overrides": "--
 def option_of(field: str) -> str:
     """The CLI option of a ``TrialSpecError`` field (``"randomisation.sensor_noise_std_m"`` -> ``--noise-m``)."""
     head, _, tail = field.partition(".")
-    if head in ("overrides", "law_settings"):
+    if head in ("overrides", "law_settings", "design_overrides"):
         return f"{_OPTION[head]} {tail}".rstrip()
     name = tail or head
     return _OPTION.get(name, "--" + name.replace("_", "-"))
@@ -30,13 +31,16 @@ def trials_run(*, model: str, params: str | None, overrides: Mapping[str, float]
                at_s: float, target: str, band_m: float, hold_s: float, duration_s: float, rate_hz: float, n: int,
                noise_m: float, offset_m: float, jitter: bool, resistance_drift: float,
                resistance_field: str | None, seed: int, scheduler: str, workers: int | None,
-               csv: Path | None, quiet: bool) -> dict[str, Any]:
+               csv: Path | None, quiet: bool, design_overrides: Mapping[str, float] | None = None,
+               bias: str = "levitated", success_criterion: str = "setpoint") -> dict[str, Any]:
     """Run ``n`` trials (units as the option names say) and return the summary with the spec and wall time."""
     spec = TrialSpec(
         model=model, law=law, rate_hz=rate_hz, duration_s=duration_s,
         impulse=ImpulseSpec(impulse, pulse_s=pulse_s, at_s=at_s, target=target),  # type: ignore[arg-type]
         band_m=band_m, hold_s=hold_s, parameter_set=params, overrides=dict(overrides),
         law_settings=dict(law_settings), controller_file=controller_file,
+        design_overrides=None if design_overrides is None else dict(design_overrides), bias=bias,
+        success_criterion=success_criterion,
         randomisation=Randomisation(sensor_noise_std_m=noise_m, initial_gap_offset_m=offset_m,
                                     impulse_jitter_samples=1.0 if jitter else 0.0,
                                     resistance_drift=resistance_drift, resistance_field=resistance_field),
@@ -61,6 +65,9 @@ def _text(r: Mapping[str, Any]) -> str:
              + ", ".join(f"{k} {v}" for k, v in s["failures"].items()),
              f"settling median {sec(s['settling_median_s'])}, q1 {sec(s['settling_q1_s'])}, "
              f"q3 {sec(s['settling_q3_s'])}"]
+    offset = s.get("final_offset_median_m")
+    lines.append(f"steady levitation anywhere: {s.get('n_steady', 0)}/{s['n_trials']}"
+                 + ("" if offset is None else f", median |final gap - set point| {offset * 1e3:.4f} mm"))
     if s["peak_deviation_median_m"] is not None:
         lines.append(f"peak deviation median {s['peak_deviation_median_m'] * 1e3:.4f} mm")
     if "csv" in r:
@@ -98,6 +105,8 @@ def _run(args: argparse.Namespace) -> dict[str, Any]:
         resistance_drift=args.resistance_drift, resistance_field=args.resistance_field, seed=args.seed,
         scheduler=args.scheduler, workers=args.workers, csv=None if args.csv is None else Path(args.csv),
         quiet=args.json,
+        design_overrides=None if args.design_set is None else parse_assignments(args.design_set, option="--design-set"),
+        bias=args.bias, success_criterion=args.success,
     )
 
 
@@ -113,6 +122,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     r.add_argument("--params", help="parameter set name or YAML path (default: the model's)")
     r.add_argument("--set", action="append", metavar="FIELD=VALUE",
                    help="model parameter override in SI units (repeatable), e.g. thickness_m=0.18e-3")
+    r.add_argument("--design-set", action="append", metavar="FIELD=VALUE",
+                   help="design the law on the model with these overrides instead of --set's (repeatable, SI), "
+                   "e.g. --set thickness_m=0.18e-3 --design-set thickness_m=0.3e-3")
+    r.add_argument("--bias", choices=("levitated", "design"), default="levitated",
+                   help="with --design-set: run the law at the flown plant's equilibrium (levitated, default) "
+                   "or at the design plant's")
     r.add_argument("--law", required=True, help="registered control law (pd, lqr, hinf, mu, ...)")
     r.add_argument("--law-set", action="append", metavar="K=V",
                    help="law setting (repeatable; units as `maglev controller laws` lists them)")
@@ -126,6 +141,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                    help="where the pulse acts (default actuators)")
     r.add_argument("--band-m", type=float, required=True, metavar="M",
                    help="settling band half-width around every set-point gap, m")
+    r.add_argument("--success", choices=("setpoint", "steady"), default="setpoint",
+                   help="success = inside the band around the set point for good (default), or steady "
+                   "levitation wherever it hangs (inside the band around its own final gaps)")
     r.add_argument("--hold-s", type=float, default=0.2, metavar="S",
                    help="required final stay inside the band, s (default 0.2)")
     r.add_argument("--duration-s", type=float, required=True, metavar="S", help="plant time per trial, s")

@@ -40,7 +40,8 @@ def _design_lines(d: Mapping[str, Any]) -> list[str]:
 def _table(summary: Mapping[str, Any]) -> list[str]:
     paper = summary["paper"]
     lines = ["| case | paper settling | ours nominal | ours trials median [q1, q3] | paper success | "
-             "ours success | ours steady gaps (nominal) |", "|---|---|---|---|---|---|---|"]
+             "ours at 5 mm | ours steady anywhere (median offset) | ours steady gaps (nominal) |",
+             "|---|---|---|---|---|---|---|---|"]
     for name, c in summary["cases"].items():
         t, n = c["trials"], c["nominal"]
         q = "-" if t["settling_median_s"] is None else (
@@ -48,7 +49,8 @@ def _table(summary: Mapping[str, Any]) -> list[str]:
         gaps = ", ".join(f"{g * 1e3:.3f}" for g in n["final_gap_m"])
         lines.append(f"| {name} | {_s(paper['settling_s'].get(name), digits=1)} | {_s(n['settling_time_s'])} | {q} | "
                      f"{_pct(paper['success_rate'].get(name))} | {_pct(t['success_rate'])} "
-                     f"({t['n_success']}/{t['n_trials']}) | {gaps} mm |")
+                     f"({t['n_success']}/{t['n_trials']}) | {_pct(t.get('steady_rate'))} "
+                     f"({_mm(t.get('final_offset_median_m'))}) | {gaps} mm |")
     return lines
 
 
@@ -136,8 +138,10 @@ def report_text(summary: Mapping[str, Any]) -> str:
               f"Trials: {o['trials']} per case, seed {o['seed']}, sensor noise {o['noise_std_m'] * 1e6:.3g} um "
               f"std (eddy-current sensors, < 1 % error over 5 mm, sec. 2), initial gap offsets "
               f"+-{o['offset_m'] * 1e3:.3g} mm, impulse jitter < 1 sample, coil resistance "
-              f"+-{100 * o['resistance_drift']:.3g} %. Success = no contact or drop and every gap inside the band "
-              "for good (the paper: steady levitation at 5 mm). Settling statistics over successes.", ""]
+              f"+-{100 * o['resistance_drift']:.3g} %. 'At 5 mm' = no contact or drop and every gap inside the band "
+              "around 5 mm for good (the paper's steady state, sec. 6.3; settling statistics over these); "
+              "'steady anywhere' = no contact or drop and every gap inside the band around its own final "
+              "value (steady levitation wherever it hangs; the median |final gap - 5 mm| in brackets).", ""]
     lines += _table(summary)
     lines += ["", f"Figs. 9 / 10: `{figs.get('fig9')}`, `{figs.get('fig10')}`; CSV per case: "
               + ", ".join(f"`{c['trials']['csv']}`" for c in summary["cases"].values()), ""]

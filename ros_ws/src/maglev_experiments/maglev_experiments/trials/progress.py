@@ -38,7 +38,19 @@ class ProgressBar:
             self._started = time.perf_counter()
         self._ok += bool(result.success)
         filled = round(self.width * done / max(total, 1))
-        line = (f"\r[{'#' * filled}{'-' * (self.width - filled)}] {done}/{total} ok {self._ok} "
+        line = (f"[{'#' * filled}{'-' * (self.width - filled)}] {done}/{total} ok {self._ok} "
                 f"fail {done - self._ok} {time.perf_counter() - self._started:.1f} s")
-        stream.write(line + ("\n" if done == total else ""))
+        if _is_terminal(stream):
+            stream.write("\r" + line + ("\n" if done == total else ""))
+        elif done == total or 10 * done // max(total, 1) != 10 * (done - 1) // max(total, 1):
+            stream.write(line + "\n")  # a log file gets a line per tenth, not a carriage-return soup
+        else:
+            return
         stream.flush()
+
+
+def _is_terminal(stream: TextIO) -> bool:
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError):
+        return False

@@ -34,7 +34,8 @@ class FailureReason(enum.StrEnum):
 
     CONTACT = "CONTACT"  # the body reached the magnet
     DROP = "DROP"  # the body fell onto the catcher
-    NOT_SETTLED = "NOT_SETTLED"  # still outside the band within the last hold_s
+    NOT_SETTLED = "NOT_SETTLED"  # still outside the band within the last hold_s (around the set point,
+    # or with ``success_criterion="steady"`` around its own final gaps: still moving)
 
 
 @dataclass(frozen=True)
@@ -57,6 +58,11 @@ class TrialResult:
     fault_time_s : float or None
         Time of the CONTACT/DROP event, s.
     message : str
+    steady : bool
+        Steady levitation wherever it is: no contact or drop, and every gap inside the band around
+        its own final value (the mean of the last ``hold_s``) for good.
+    final_offset_m : float
+        Largest |final gap - set point| over the channels (final: the mean of the last ``hold_s``), m.
     """
 
     conditions: TrialConditions
@@ -67,6 +73,8 @@ class TrialResult:
     final_rms_m: float
     fault_time_s: float | None
     message: str
+    steady: bool = False
+    final_offset_m: float = float("nan")
     elapsed_s: float = field(default=0.0, compare=False)
     process_id: int = field(default=0, compare=False)
     compiled_loop: bool = field(default=False, compare=False)
@@ -82,6 +90,7 @@ class TrialResult:
             "failure": None if self.failure is None else self.failure.value,
             "settling_time_s": self.settling_time_s, "peak_deviation_m": self.peak_deviation_m,
             "final_rms_m": self.final_rms_m, "fault_time_s": self.fault_time_s, "message": self.message,
+            "steady": self.steady, "final_offset_m": self.final_offset_m,
             "elapsed_s": self.elapsed_s, "process_id": self.process_id, "compiled_loop": self.compiled_loop,
         }
 
@@ -94,11 +103,15 @@ class Settling:
     settling_time_s: float | None
     peak_deviation_m: float
     final_rms_m: float
+    final_offset_m: float = float("nan")
 
 
 def settling(gap_m: np.ndarray, setpoint_m: np.ndarray, dt_s: float, event_s: float, band_m: float,
-             hold_s: float) -> Settling:
-    """Settling of every gap into ``setpoint_m +- band_m`` after ``event_s``.
+             hold_s: float, *, around: str = "setpoint") -> Settling:
+    """Settling of every gap into ``reference +- band_m`` after ``event_s``.
+
+    ``around="setpoint"``: the reference is ``setpoint_m``; ``"final"``: each gap's own final value
+    (the mean of the last ``hold_s``), i.e. the motion has become steady wherever the body hangs.
 
     Parameters
     ----------
@@ -108,21 +121,27 @@ def settling(gap_m: np.ndarray, setpoint_m: np.ndarray, dt_s: float, event_s: fl
     dt_s, event_s, band_m, hold_s : float
         Sample period, event time, band half-width, required final stay in the band (s, s, m, s).
     """
-    dev = np.abs(gap_m - setpoint_m[None, :]).max(axis=1)
+    n_hold = max(2, round(hold_s / dt_s))
+    final = gap_m[-n_hold:].mean(axis=0)
+    offset = float(np.max(np.abs(final - setpoint_m)))
+    if around not in ("setpoint", "final"):
+        raise TrialSpecError("around", f"must be 'setpoint' or 'final', not {around!r}")
+    reference = setpoint_m if around == "setpoint" else final
+    dev = np.abs(gap_m - reference[None, :]).max(axis=1)
     t = np.arange(dev.shape[0]) * dt_s
     after = t >= event_s - 1e-9 * dt_s
-    peak = float(dev[after].max()) if after.any() else float(dev.max())
-    n_hold = max(2, round(hold_s / dt_s))
+    peak = float(np.abs(gap_m - setpoint_m[None, :]).max(axis=1)[after].max()) if after.any() else float(
+        np.abs(gap_m - setpoint_m[None, :]).max())
     tail = gap_m[-n_hold:] - setpoint_m[None, :]
     rms = float(np.sqrt(np.mean(tail**2)))
     ta, da = t[after], dev[after]
     outside = np.flatnonzero(da > band_m)
     if ta.size == 0:
-        return Settling(False, None, peak, rms)
+        return Settling(False, None, peak, rms, offset)
     first_in = 0 if outside.size == 0 else int(outside[-1]) + 1
     if first_in >= ta.size or ta[-1] - ta[first_in] < hold_s - 1e-9 * dt_s:
-        return Settling(False, None, peak, rms)
-    return Settling(True, max(0.0, float(ta[first_in] - event_s)), peak, rms)
+        return Settling(False, None, peak, rms, offset)
+    return Settling(True, max(0.0, float(ta[first_in] - event_s)), peak, rms, offset)
 
 
 # -- per-process cache of the nominal model and its controller ------------------------------------
@@ -183,19 +202,27 @@ def run_trial(spec: TrialSpec, index: int) -> TrialResult:
     force, offset = (zero, pulse) if spec.impulse.target == "actuators" else (pulse, zero)
     outcome = run_noisy_loop(plant, nom.controller, x0, dt, force, offset, noise)
     s = settling(outcome.gap_m, nom.setpoint_m, dt, conditions.impulse_time_s, spec.band_m, spec.hold_s)
+    moving = settling(outcome.gap_m, nom.setpoint_m, dt, conditions.impulse_time_s, spec.band_m, spec.hold_s,
+                      around="final")
+    steady = not outcome.event_code and moving.settled
+    if spec.success_criterion == "steady":
+        s = moving
     if outcome.event_code:
         reason = FailureReason.CONTACT if outcome.event_code == EVENT_CONTACT else FailureReason.DROP
         fault_s = (outcome.gap_m.shape[0] - 1) * dt
         failure, settle_s, msg = reason, None, f"{reason.value} at {fault_s:.4f} s"
     elif not s.settled:
         fault_s, failure, settle_s = None, FailureReason.NOT_SETTLED, None
-        msg = f"not inside +-{spec.band_m:.3g} m for the last {spec.hold_s} s"
+        where = "its final gaps" if spec.success_criterion == "steady" else "the set point"
+        msg = f"not inside +-{spec.band_m:.3g} m of {where} for the last {spec.hold_s} s"
+        if steady:
+            msg += f" (steady {moving.final_offset_m:.3g} m away from the set point)"
     else:
         fault_s, failure, settle_s = None, None, s.settling_time_s
         msg = f"settled within +-{spec.band_m:.3g} m after {settle_s:.4f} s"
     return TrialResult(conditions, failure is None, failure, settle_s, s.peak_deviation_m, s.final_rms_m,
-                       fault_s, msg, elapsed_s=time.perf_counter() - started, process_id=os.getpid(),
-                       compiled_loop=compiled_signatures() > compiled_before)
+                       fault_s, msg, steady, moving.final_offset_m, elapsed_s=time.perf_counter() - started,
+                       process_id=os.getpid(), compiled_loop=compiled_signatures() > compiled_before)
 
 
 def run_chunk(spec: TrialSpec, indices: list[int]) -> list[TrialResult]:

@@ -143,6 +143,10 @@ class TrialSpec:
     impulse : ImpulseSpec
     band_m : float
         Settling band half-width around every set-point gap, m.
+    success_criterion : {"setpoint", "steady"}
+        A success ends inside ``band_m`` of the set point for good (``"setpoint"``: Hasegawa's "steady
+        state = every gap 5 mm") or merely steady (``"steady"``: no contact or drop and every gap inside
+        ``band_m`` of its own final value); every result reports both (``steady``, ``final_offset_m``).
     hold_s : float
         A trial has settled when every gap stays in the band from the settling time to the end and
         that stretch lasts at least ``hold_s``; the last ``hold_s`` also gives ``final_rms_m``.
@@ -178,6 +182,7 @@ class TrialSpec:
     controller_file: str | None = None
     design_overrides: Pairs | None = None
     bias: str = "levitated"
+    success_criterion: str = "setpoint"
     randomisation: Randomisation = field(default_factory=Randomisation)
     seed: int = 0
 
@@ -185,6 +190,9 @@ class TrialSpec:
         object.__setattr__(self, "overrides", _pairs("overrides", self.overrides))
         if self.design_overrides is not None:
             object.__setattr__(self, "design_overrides", _pairs("design_overrides", self.design_overrides))
+        if self.success_criterion not in ("setpoint", "steady"):
+            raise TrialSpecError("success_criterion",
+                                 f"must be 'setpoint' or 'steady', not {self.success_criterion!r}")
         if self.bias not in ("levitated", "design"):
             raise TrialSpecError("bias", f"must be 'levitated' or 'design', not {self.bias!r}")
         object.__setattr__(self, "law_settings", _pairs("law_settings", self.law_settings))

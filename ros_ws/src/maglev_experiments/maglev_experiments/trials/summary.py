@@ -37,6 +37,9 @@ class TrialSummary:
     settling_q3_s: float | None
     settling_mean_s: float | None
     peak_deviation_median_m: float | None
+    n_steady: int = 0
+    steady_rate: float = 0.0
+    final_offset_median_m: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able form."""
@@ -66,11 +69,14 @@ def summarise(results: Sequence[TrialResult]) -> TrialSummary:
         settling_q3_s=stat(settle, 75.0),
         settling_mean_s=stat(settle, None),
         peak_deviation_median_m=stat(np.array([r.peak_deviation_m for r in results]), 50.0),
+        n_steady=sum(bool(r.steady) for r in results),
+        steady_rate=sum(bool(r.steady) for r in results) / len(results),
+        final_offset_median_m=stat(np.array([r.final_offset_m for r in results if r.steady]), 50.0),
     )
 
 
 _CSV_FIELDS = ("index", "success", "failure", "settling_time_s", "peak_deviation_m", "final_rms_m",
-               "fault_time_s", "resistance_scale", "impulse_time_s", "sensor_noise_std_m")
+               "steady", "final_offset_m", "fault_time_s", "resistance_scale", "impulse_time_s", "sensor_noise_std_m")
 
 
 @dataclass(frozen=True)
@@ -103,7 +109,8 @@ class TrialSet:
                 c = r.conditions
                 row = [r.index, int(r.success), "" if r.failure is None else r.failure.value,
                        _cell(r.settling_time_s), repr(r.peak_deviation_m), repr(r.final_rms_m),
-                       _cell(r.fault_time_s), repr(c.resistance_scale), repr(c.impulse_time_s),
+                       int(r.steady), repr(r.final_offset_m), _cell(r.fault_time_s),
+                       repr(c.resistance_scale), repr(c.impulse_time_s),
                        repr(c.sensor_noise_std_m), *map(repr, c.initial_gap_offset_m)]
                 writer.writerow(row)
         return out
