@@ -53,7 +53,7 @@ def test_recentre_moves_only_the_operating_point(lqr_03):
 
 def test_report_on_a_tiny_configuration(tmp_path):
     s = run(tmp_path, trials=2, scheduler="serial", dk_iterations=1, duration_s=1.0, at_s=0.2, hold_s=0.2,
-            progress=False)
+            progress=False, record=False)
     assert s["message"] == "ok"
     text = (tmp_path / "report.md").read_text()
     for number in ("1.4 s", "1.6 s", "4.7 s", "30 %", "100 %"):  # sec. 6.3

@@ -13,6 +13,7 @@ time 0 is plant sample 0, exactly as in :func:`maglev_experiments.runner.run_loo
 from __future__ import annotations
 
 import json
+import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -146,6 +147,12 @@ class SessionResult:
             "goals": [g.to_dict() for g in self.goals],
             "recording": self.recording,
         }
+
+
+def private_domain_id() -> int:
+    """A DDS domain for this process alone (101-200 by pid): a demo, a reproduction's flights or
+    recordings must not talk to another graph (a second plant breaks the lock-step)."""
+    return 101 + os.getpid() % 100
 
 
 def plant_running(node: rclpy.node.Node, executor: Any, name: str, wait_s: float) -> bool:

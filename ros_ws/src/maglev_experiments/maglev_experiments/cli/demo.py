@@ -249,14 +249,11 @@ def impulse_text(r: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def private_domain_id() -> int:
-    """A DDS domain for this process alone (101-200 by pid): a demo must not talk to another graph."""
-    return 101 + os.getpid() % 100
-
-
 def _handle(args: argparse.Namespace) -> int:
     # The demo brings up its own graph; on a shared domain a second plant (another demo, a
     # running `maglev up`) would answer on the same topics and break the lock-step.
+    from maglev_experiments.session import private_domain_id
+
     os.environ["ROS_DOMAIN_ID"] = str(private_domain_id() if args.domain_id is None else args.domain_id)
     show = not args.json and (args.progress or sys.stderr.isatty())
     if args.impulse:

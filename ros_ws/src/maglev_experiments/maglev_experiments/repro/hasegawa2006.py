@@ -81,7 +81,7 @@ def run(out_dir: str | Path, *, trials: int = 20, scheduler: Any = "local", work
         seed: int = 0, band_m: float = 1e-4, duration_s: float = 6.0, rate_hz: float = 1000.0,
         at_s: float = 1.0, pulse_s: float = 0.005, hold_s: float = 0.5, dk_iterations: int = 4,
         noise_std_m: float = 5e-6, offset_m: float = 0.2e-3, resistance_drift: float = 0.05,
-        bias: hc.Bias = "levitated", progress: bool = True) -> dict[str, Any]:
+        bias: hc.Bias = "levitated", progress: bool = True, record: bool = True) -> dict[str, Any]:
     """Run the reproduction into ``out_dir``; returns the JSON-able summary (numbers and file paths).
 
     Parameters
@@ -102,6 +102,9 @@ def run(out_dir: str | Path, *, trials: int = 20, scheduler: Any = "local", work
         (+- fraction); the impulse start jitters within one sample.
     bias : {"levitated", "design"}
         Operating point of the 0.3 mm controllers on the 0.18 mm plate (:mod:`.hasegawa_cases`).
+    record : bool
+        Also run the impulse experiments through the ROS graph, recorded to bags under ``bags/``
+        (:mod:`.hasegawa_bags`), and check them against the ROS-free runs.
     """
     if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
         raise ValueError(f"trials: must be a whole number >= 1, not {trials!r}")
@@ -164,6 +167,10 @@ def run(out_dir: str | Path, *, trials: int = 20, scheduler: Any = "local", work
                           "max_drift_success": max(drift[True], default=None),
                           "min_drift_failure": min(drift[False], default=None)}
     summary["cases"] = cases
+    if record:
+        from maglev_experiments.repro.hasegawa_bags import record_all
+
+        summary["recorded"] = record_all(out, mu_file, sizing.impulse_v_s, pulse_s, at_s, duration_s, rate_hz)
     summary["message"] = "ok"
     return _finish(out, summary, started)
 

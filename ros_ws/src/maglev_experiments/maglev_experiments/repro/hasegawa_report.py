@@ -145,5 +145,25 @@ def report_text(summary: Mapping[str, Any]) -> str:
     lines += _table(summary)
     lines += ["", f"Figs. 9 / 10: `{figs.get('fig9')}`, `{figs.get('fig10')}`; CSV per case: "
               + ", ".join(f"`{c['trials']['csv']}`" for c in summary["cases"].values()), ""]
+    lines += _recorded(summary.get("recorded") or {})
     lines += _differ(summary)
     return "\n".join(lines)
+
+
+def _recorded(recorded: Mapping[str, Any]) -> list[str]:
+    """The impulse experiments recorded through the ROS graph (``hasegawa_bags``)."""
+    if not recorded:
+        return []
+    lines = ["## Recorded through the ROS graph", "",
+             "Plate plant node + controller node in lock-step with the experiment and recorder nodes, the "
+             "impulse protocol on all pair voltages, every topic in an MCAP bag; the recorded gaps against "
+             "the ROS-free run of the same cores.", "",
+             "| case | bag | samples | lost | max |gap difference| vs ROS-free | centre peak |",
+             "|---|---|---|---|---|---|"]
+    for name, r in recorded.items():
+        if not r["success"]:
+            lines.append(f"| {name} | `{r['bag']}` | failed: {r['message']} | | | |")
+            continue
+        lines.append(f"| {name} | `{r['bag']}` | {r['recorded_gap_samples']} | {r['messages_lost']} | "
+                     f"{r['max_gap_difference_vs_ros_free_m']:.3g} m | {_mm(r['peak_centre_m'])} |")
+    return [*lines, ""]

@@ -24,7 +24,6 @@ the peak displacement from the pre-step gap ("displacement width") and the settl
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -199,7 +198,7 @@ def fly(
     """
     from maglev_experiments.analysis.bag_analysis import load_gap
     from maglev_experiments.graph import GraphOptions
-    from maglev_experiments.session import SessionOptions, run_experiments
+    from maglev_experiments.session import SessionOptions, private_domain_id, run_experiments
 
     opts = options or FlightOptions()
     disturbance = disturbance_voltage_v(opts.weight_factor)
@@ -209,7 +208,7 @@ def fly(
         controller_settings={"mu.controller_file": str(controller_file), "clip_command": False},
         publish_state=False,
     )
-    domain = domain_id if domain_id is not None else 100 + os.getpid() % 100
+    domain = domain_id if domain_id is not None else private_domain_id()
     session = run_experiments(
         [(s.protocol, s.params) for s in segments], bag_dir,
         SessionOptions(graph=graph, attach="never", domain_id=domain),
