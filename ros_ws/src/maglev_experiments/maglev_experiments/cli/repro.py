@@ -61,7 +61,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", default="out/repro", help="output directory (default out/repro)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--no-flights", action="store_true",
-                   help="hata1998: design and analysis only, without the plant-node flights (about 6 min)")
+                   help="hata1998: design and analysis only, without the plant-node flights (which take about 4 min)")
     p.add_argument("--trials", type=int, metavar="N",
                    help="hasegawa2006: randomised impulse trials per case (count; default 20)")
     p.add_argument("--scheduler", metavar="ADDRESS",

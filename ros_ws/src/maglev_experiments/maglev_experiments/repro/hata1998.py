@@ -93,7 +93,7 @@ def run(out_dir: Path, *, flights: bool = True) -> dict[str, Any]:
     """Run the reproduction into ``out_dir``; returns the report's summary (JSON-able).
 
     ``flights=False`` skips the plant-node flights (the design and analysis take about a minute,
-    the four flights about six more).
+    the four flights about four more).
     """
     from maglev_control.robust import (
         DGKOptions,

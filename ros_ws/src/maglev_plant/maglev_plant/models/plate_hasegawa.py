@@ -15,6 +15,7 @@ gaps 5 mm), and the linearisation has the factor-2 gains of the derivative of
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -123,11 +124,10 @@ class PlateParameters:
         return (self.coil_inductance_h - self.leakage_inductance_h) * self.inductance_gap_m
 
     def modes(self) -> PlateModes:
-        return plate_modes(
-            self.index_pairs, length_x_m=self.length_x_m, length_y_m=self.length_y_m,
-            thickness_m=self.thickness_m, density_kg_m3=self.density_kg_m3,
-            youngs_modulus_pa=self.youngs_modulus_pa, poisson_ratio=self.poisson_ratio,
-            internal_damping_pa_s=self.internal_damping_pa_s,
+        """The modal basis of this plate (shared, read-only: computed once per geometry and material)."""
+        return _shared_modes(
+            tuple(self.index_pairs), self.length_x_m, self.length_y_m, self.thickness_m, self.density_kg_m3,
+            self.youngs_modulus_pa, self.poisson_ratio, self.internal_damping_pa_s,
         )
 
     def to_array(self) -> FloatArray:
@@ -150,6 +150,22 @@ class PlateParameters:
         flat = np.concatenate([np.asarray(a, dtype=float) for a in (header, *arrays)])
         assert flat.size == pk.flat_layout(modes.n_modes)[-1]
         return flat
+
+
+@functools.lru_cache(maxsize=32)
+def _shared_modes(index_pairs: tuple[tuple[int, int], ...], length_x_m: float, length_y_m: float,
+                  thickness_m: float, density_kg_m3: float, youngs_modulus_pa: float, poisson_ratio: float,
+                  internal_damping_pa_s: float) -> PlateModes:
+    # The quadrature costs ~40 ms; Monte-Carlo trials rebuild the plate for every coil-resistance draw.
+    modes = plate_modes(
+        index_pairs, length_x_m=length_x_m, length_y_m=length_y_m, thickness_m=thickness_m,
+        density_kg_m3=density_kg_m3, youngs_modulus_pa=youngs_modulus_pa, poisson_ratio=poisson_ratio,
+        internal_damping_pa_s=internal_damping_pa_s,
+    )
+    for value in vars(modes).values():
+        if isinstance(value, np.ndarray):
+            value.setflags(write=False)
+    return modes
 
 
 @dataclass(frozen=True)

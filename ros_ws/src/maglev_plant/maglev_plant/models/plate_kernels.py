@@ -112,6 +112,17 @@ def inductance(gap_m: float, params: np.ndarray) -> tuple[float, float, float]:
 
 
 @njit(cache=True)
+def _magnet_gap_rate(k: int, x: np.ndarray, phi_m: np.ndarray, n: int) -> tuple[float, float]:
+    """Local gap (m) and its rate (m/s) at magnet ``k``: the mode shapes there times the modal state."""
+    gap = 0.0
+    rate = 0.0
+    for q in range(n):
+        gap += phi_m[k, q] * x[q]
+        rate += phi_m[k, q] * x[n + q]
+    return gap, rate
+
+
+@njit(cache=True)
 def rhs_into(out: np.ndarray, x: np.ndarray, command: np.ndarray, force_n: float, params: np.ndarray) -> None:
     """Write ``dx/dt`` (2n + 5,) into ``out``; ``command`` (5,) pair voltages (V)."""
     n, pair, res, phi_m, _, phi_f, grav, stiff, damp = _views(params)
@@ -125,11 +136,7 @@ def rhs_into(out: np.ndarray, x: np.ndarray, command: np.ndarray, force_n: float
     emf = np.zeros(N_PAIRS)
     for k in range(N_MAGNETS):
         p = int(pair[k])
-        gap = 0.0
-        rate = 0.0
-        for q in range(n):
-            gap += phi_m[k, q] * x[q]
-            rate += phi_m[k, q] * x[n + q]
+        gap, rate = _magnet_gap_rate(k, x, phi_m, n)
         force = kn.magnet_force(gap, x[2 * n + p], params)[0]
         for j in range(n):
             out[n + j] -= phi_m[k, j] * force
@@ -172,11 +179,7 @@ def jac(
     d_emf_deta = np.zeros((N_PAIRS, n))
     for k in range(N_MAGNETS):
         p = int(pair[k])
-        gap = 0.0
-        rate = 0.0
-        for q in range(n):
-            gap += phi_m[k, q] * x[q]
-            rate += phi_m[k, q] * x[n + q]
+        gap, rate = _magnet_gap_rate(k, x, phi_m, n)
         _, df_dg, df_di = kn.magnet_force(gap, x[2 * n + p], params)
         ind, dind, d2ind = inductance(gap, params)
         ind_sum[p] += ind
