@@ -52,6 +52,22 @@ def _bounds(m: np.ndarray, s: BlockStructure, repeat: int) -> dict[str, float]:
     }
 
 
+def random_search_rho_r(m: np.ndarray, n_real: int, n_complex: int, samples: int, seed: int = 0) -> float:
+    """Largest real eigenvalue of ``M Delta`` over random ``Delta = diag(real in [-1, 1], e^{j phi})``
+    (scalar blocks only; 30 % of the real entries at a vertex): a brute-force check of a lower bound."""
+    rng = np.random.default_rng(seed)
+    best = 0.0
+    for start in range(0, samples, 100_000):
+        n = min(100_000, samples - start)
+        r = rng.uniform(-1, 1, size=(n, n_real))
+        r = np.where(rng.random((n, n_real)) < 0.3, np.sign(r), r)
+        d = np.concatenate([r.astype(complex), np.exp(1j * rng.uniform(-np.pi, np.pi, size=(n, n_complex)))], axis=1)
+        lam = np.linalg.eigvals(m[None, :, :] * d[:, None, :])
+        real = (np.abs(lam.imag) < 1e-3 * np.abs(lam)) & (lam.real > 0)
+        best = max(best, float(np.where(real, lam.real, 0.0).max()))
+    return best
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeat", type=int, default=3)
@@ -79,6 +95,14 @@ def main() -> None:
             f"{r['lower_every_start_s']:.3f} s (x{r['lower_every_start_s'] / r['lower_s']:.2f}), "
             f"bound lost by skipping {r['lower_loss_vs_every_start']:.2g}"
         )
+    # Where the mixed bounds are furthest apart: is the lower bound beaten by a brute-force search?
+    ub = mu_upper_bound(m, prob.structure)
+    lb = mu_lower_bound(m, prob.structure, LowerBoundOptions(), start_w=worst_direction(ub, m), upper=ub.upper)
+    i = int(np.argmax((ub.upper - lb.lower) / ub.upper))
+    found = random_search_rho_r(m[i], 3, 2, 1_000_000)
+    print(f"worst mixed gap at {w[i]:.4g} rad/s: upper {ub.upper[i]:.4f}, lower {lb.lower[i]:.4f}; random search "
+          f"over Delta (1e6 samples) finds {found:.4f}: the gap is the upper bound's conservatism"
+          if found <= lb.lower[i] * (1 + 1e-3) else f"... random search finds {found:.4f} > lower bound")
     rng = np.random.default_rng(0)
     mr = rng.normal(size=(200, 5, 5)) + 1j * rng.normal(size=(200, 5, 5))
     r = _bounds(mr, BlockStructure.from_spec("r1 r1 r1 c1 c1"), args.repeat)
