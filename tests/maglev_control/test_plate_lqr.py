@@ -43,13 +43,29 @@ def test_noise_std_scales_with_the_noise(plate):
 def test_tune_lqr_matches_itself(plate):
     lin = plate.linearize()
     target = design(plate, "lqr", 1000.0, {**LQR_QI_RI, "r": 1e-3})
-    res = hz.tune_lqr_to_match_std(lin, target, r_bounds=(1e-6, 1.0), rel_tol=1e-4)
+    res = hz.tune_lqr_to_match_std(lin, target, bounds=(1e-6, 1.0), rel_tol=1e-4)
     assert res.success, res.message
     assert res.std_lqr_m == pytest.approx(res.std_target_m, rel=1e-3)
-    assert res.r == pytest.approx(1e-3, rel=0.05)
+    assert res.knob == "r" and res.value == pytest.approx(1e-3, rel=0.05)
+
+
+def test_tune_lqr_estimator_to_match_mu(plate, tmp_path):
+    # sec. 6.2: R scaling cannot make the LQR as noisy as mu; the estimator's force-noise level can
+    from maglev_control.robust.synthesis import design_controller_file
+
+    path = tmp_path / "plate.npz"
+    assert design_controller_file("hasegawa2006", "dk", path, max_iter=1)["success"]
+    mu = design(plate, "mu", 1000.0, {"controller_file": str(path)})
+    by_r = hz.tune_lqr_to_match_std(plate.linearize(), mu, bounds=(1e-6, 1e3))
+    assert not by_r.success and "one sign" in by_r.message
+    res = hz.tune_lqr_to_match_std(plate.linearize(), mu, knob="force_noise_n", bounds=(1e-4, 1e4), rel_tol=1e-3)
+    assert res.success, res.message
+    assert res.std_lqr_m == pytest.approx(res.std_target_m, rel=2e-3)
 
 
 def test_tune_lqr_rejects_bad_bounds(plate):
     target = design(plate, "lqr", 1000.0, LQR_QI_RI)
-    with pytest.raises(OptionError, match="r_bounds"):
-        hz.tune_lqr_to_match_std(plate.linearize(), target, r_bounds=(1.0, 0.1))
+    with pytest.raises(OptionError, match="bounds"):
+        hz.tune_lqr_to_match_std(plate.linearize(), target, bounds=(1.0, 0.1))
+    with pytest.raises(OptionError, match="knob"):
+        hz.tune_lqr_to_match_std(plate.linearize(), target, knob="no_such_setting")

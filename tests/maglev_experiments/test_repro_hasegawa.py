@@ -59,7 +59,11 @@ def test_report_on_a_tiny_configuration(tmp_path):
     for number in ("1.4 s", "1.6 s", "4.7 s", "30 %", "100 %"):  # sec. 6.3
         assert number in text
     assert "Where and why they differ" in text
-    assert set(s["cases"]) == set(PAPER["settling_s"])
+    assert set(PAPER["settling_s"]) <= set(s["cases"])  # plus the std-matched LQR (sec. 6.2) when it converges
+    matching = s["mu_design"]["lqr_std_matching"]
+    if matching["success"]:
+        assert abs(matching["std_lqr_m"] - matching["std_mu_m"]) <= 2e-3 * matching["std_mu_m"]
+        assert {"lqr-matched 0.30 mm", "lqr-matched 0.18 mm"} <= set(s["cases"])
     for name, case in s["cases"].items():
         assert case["trials"]["n_trials"] == 2
         assert f"| {name} |" in text

@@ -334,11 +334,12 @@ def noise_std_m(plant: Any, controller: Any, *, gap_noise_m: float, current_nois
 
 @dataclass(frozen=True)
 class LqrTuning:
-    """Outcome of ``tune_lqr_to_match_std``: the command weight ``r`` (1/V^2) and both stds (m)."""
+    """Outcome of ``tune_lqr_to_match_std``: the tuned LQR setting ``knob`` = ``value`` and both stds (m)."""
 
     success: bool
     message: str
-    r: float
+    knob: str
+    value: float
     std_lqr_m: float
     std_target_m: float
     iterations: int
@@ -348,47 +349,71 @@ def tune_lqr_to_match_std(
     plant: Any,
     target: Any,
     *,
+    knob: str = "r",
+    bounds: tuple[float, float] = (1e-12, 1e3),
+    scan: int = 9,
     rate_hz: float = 1000.0,
     base_settings: dict[str, object] | None = None,
     gap_noise_m: float = 1e-6,
     current_noise_a: float = 1e-4,
     force_noise_n: float = 0.0,
-    r_bounds: tuple[float, float] = (1e-12, 1e3),
     rel_tol: float = 1e-3,
     max_iter: int = 60,
 ) -> LqrTuning:
-    """Bisection on ``log r`` (LQR ``R = r I``, ``Q = I`` unless ``base_settings`` says otherwise) so
-    that the plate-centre std of the LQR loop equals that of ``target`` (a LinearController, e.g.
-    the mu file law) on ``plant`` (the 0.3 mm LinearModel) under the same sensor noise."""
+    """Sec. 6.2: tune one numeric ``lqr`` setting (``knob``: ``"r"``, the command weight, or an
+    estimator setting such as ``"force_noise_n"``) so the plate-centre std of the LQR loop equals
+    that of ``target`` (a LinearController, e.g. the mu file law) on ``plant`` (the 0.3 mm
+    LinearModel) under the same sensor noise (``gap_noise_m``, ``current_noise_a``, ``force_noise_n``).
+
+    The std need not be monotonic in the knob, so ``scan`` log-spaced values over ``bounds`` look
+    for the first sign change, which is then bisected in ``log``; a design the law refuses counts
+    as no value. ``Q = I`` and ``R = I`` unless ``base_settings`` or the knob say otherwise.
+    """
+    from maglev_control.errors import MaglevControlError
     from maglev_control.registry import get_law
 
-    if not (0 < r_bounds[0] < r_bounds[1]):
-        raise OptionError("r_bounds", f"need 0 < lo < hi, got {r_bounds}")
+    if not (0 < bounds[0] < bounds[1]):
+        raise OptionError("bounds", f"need 0 < lo < hi, got {bounds}")
     if not 0 < rel_tol < 1:
         raise OptionError("rel_tol", f"must be in (0, 1), got {rel_tol}")
+    if scan < 2:
+        raise OptionError("scan", f"must be >= 2, got {scan}")
     law = get_law("lqr")
-    base = {"q_gap": 1.0, "q_velocity": 1.0, "q_current": 1.0, **(base_settings or {})}
+    base = {"q_gap": 1.0, "q_velocity": 1.0, "q_current": 1.0, "r": 1.0, **(base_settings or {})}
+    if knob not in base and knob not in law.default_settings(plant).as_dict():
+        raise OptionError("knob", f"{knob!r} is no setting of the lqr law")
     noise = {"gap_noise_m": gap_noise_m, "current_noise_a": current_noise_a, "force_noise_n": force_noise_n}
     want = noise_std_m(plant, target, **noise)
 
-    def std(r: float) -> float:
-        ctrl = law.design(plant, 1.0 / rate_hz, law.make_settings(plant, {**base, "r": r}))
-        return noise_std_m(plant, ctrl, **noise)
+    def miss(log_value: float) -> float:
+        try:
+            ctrl = law.design(plant, 1.0 / rate_hz, law.make_settings(plant, {**base, knob: float(np.exp(log_value))}))
+        except MaglevControlError:
+            return float("nan")
+        return noise_std_m(plant, ctrl, **noise) - want
 
-    lo, hi = np.log(r_bounds[0]), np.log(r_bounds[1])
-    f_lo, f_hi = std(np.exp(lo)) - want, std(np.exp(hi)) - want
-    if np.sign(f_lo) == np.sign(f_hi):
-        r_best = float(np.exp(lo if abs(f_lo) < abs(f_hi) else hi))
-        return LqrTuning(False, f"std - target has one sign on r_bounds ({f_lo:.3g}, {f_hi:.3g} m)",
-                         r_best, std(r_best), want, 0)
+    grid = np.linspace(np.log(bounds[0]), np.log(bounds[1]), scan)
+    values = [miss(g) for g in grid]
+    bracket = next(((grid[i], grid[i + 1], values[i]) for i in range(scan - 1)
+                    if np.isfinite(values[i]) and np.isfinite(values[i + 1])
+                    and np.sign(values[i]) != np.sign(values[i + 1])), None)
+    if bracket is None:
+        finite = [i for i in range(scan) if np.isfinite(values[i])]
+        best = min(finite, key=lambda i: abs(values[i])) if finite else 0
+        value = float(np.exp(grid[best]))
+        return LqrTuning(False, f"std - target keeps one sign over {knob} in {bounds} ({scan} values)", knob, value,
+                         values[best] + want if finite else float("nan"), want, scan)
+    lo, hi, f_lo = bracket
     for it in range(1, max_iter + 1):
         mid = 0.5 * (lo + hi)
-        f_mid = std(np.exp(mid)) - want
+        f_mid = miss(mid)
         if abs(f_mid) <= rel_tol * want or hi - lo < 1e-9:
-            return LqrTuning(True, f"converged in {it} steps", float(np.exp(mid)), f_mid + want, want, it)
+            return LqrTuning(True, f"converged in {scan + it} designs", knob, float(np.exp(mid)), f_mid + want,
+                             want, scan + it)
         if np.sign(f_mid) == np.sign(f_lo):
             lo, f_lo = mid, f_mid
         else:
             hi = mid
-    r = float(np.exp(0.5 * (lo + hi)))
-    return LqrTuning(False, f"no convergence in {max_iter} steps", r, std(r), want, max_iter)
+    value = float(np.exp(0.5 * (lo + hi)))
+    return LqrTuning(False, f"no convergence in {max_iter} bisection steps", knob, value,
+                     miss(0.5 * (lo + hi)) + want, want, scan + max_iter)

@@ -56,8 +56,19 @@ def _designs(out: Path, dk_iterations: int, rate_hz: float) -> tuple[dict[str, A
     }
     nominal = hc.plate(hc.DESIGN_THICKNESS_M)
     controllers = {"lqr": design(nominal, "lqr", rate_hz, hc.LQR_SETTINGS)}
+    info["law_settings"] = {"mu": {"controller_file": info["controller_file"]}, "lqr": dict(hc.LQR_SETTINGS)}
     if mu.success and mu.path is not None:
         controllers["mu"] = design(nominal, "mu", rate_hz, {"controller_file": str(mu.path)})
+        # sec. 6.2: an LQR whose 0.3 mm centre std equals mu's (R scaling cannot: its estimator is the knob)
+        tuning = hz.tune_lqr_to_match_std(nominal.linearize(), controllers["mu"], knob="force_noise_n",
+                                          bounds=(1e-4, 1e4), rate_hz=rate_hz, base_settings=hc.LQR_SETTINGS)
+        info["lqr_std_matching"] = {"success": tuning.success, "message": tuning.message, "knob": tuning.knob,
+                                    "value": tuning.value, "std_lqr_m": tuning.std_lqr_m,
+                                    "std_mu_m": tuning.std_target_m}
+        if tuning.success:
+            matched = {**hc.LQR_SETTINGS, tuning.knob: tuning.value}
+            controllers["lqr-matched"] = design(nominal, "lqr", rate_hz, matched)
+            info["law_settings"]["lqr-matched"] = matched
     return info, controllers
 
 
@@ -133,7 +144,8 @@ def run(out_dir: str | Path, *, trials: int = 20, scheduler: Any = "local", work
     other = "design" if bias == "levitated" else "levitated"
     for h in THICKNESSES_M:
         model = hc.plate(h)
-        runs = {law: hc.transient(model, hc.recentre(controllers[law], model, bias), **kw) for law in ("mu", "lqr")}
+        runs = {law: hc.transient(model, hc.recentre(controllers[law], model, bias), **kw)
+                for law in ("mu", "lqr", "lqr-matched") if law in controllers}
         fig = "fig9" if h == hc.DESIGN_THICKNESS_M else "fig10"
         summary["figures"][fig] = str(plot_transients(
             out / f"{fig}_h{h * 1e3:.2f}mm.png", {"mu-synthesis": runs["mu"], "LQR (Q = I, R = I)": runs["lqr"]},
@@ -151,11 +163,12 @@ def run(out_dir: str | Path, *, trials: int = 20, scheduler: Any = "local", work
     mu_file = summary["mu_design"]["controller_file"]
     for case in cases.values():
         law, h = case["law"], case["thickness_m"]
-        spec = TrialSpec(model="plate_hasegawa", law=law, rate_hz=rate_hz, duration_s=duration_s, impulse=impulse,
-                         band_m=band_m, hold_s=hold_s, overrides={"thickness_m": h},
-                         design_overrides={"thickness_m": hc.DESIGN_THICKNESS_M}, bias=bias,
-                         law_settings={} if law == "mu" else hc.LQR_SETTINGS,
-                         controller_file=mu_file if law == "mu" else None, randomisation=randomisation, seed=seed)
+        settings = {} if law == "mu" else summary["mu_design"]["law_settings"][law]
+        spec = TrialSpec(model="plate_hasegawa", law="mu" if law == "mu" else "lqr", rate_hz=rate_hz,
+                         duration_s=duration_s, impulse=impulse, band_m=band_m, hold_s=hold_s,
+                         overrides={"thickness_m": h}, design_overrides={"thickness_m": hc.DESIGN_THICKNESS_M},
+                         bias=bias, law_settings=settings, controller_file=mu_file if law == "mu" else None,
+                         randomisation=randomisation, seed=seed)
         ts = run_trials(spec, trials, scheduler=scheduler, workers=workers,
                         progress=None if progress else (lambda *a: None))
         csv = ts.write_csv(out / f"trials_{law}_h{h * 1e3:.2f}mm.csv")

@@ -34,6 +34,12 @@ def _design_lines(d: Mapping[str, Any]) -> list[str]:
               f"{c['worst_freq_rad_s']:.3g} | {c['holds']} |" for c in d["cover_check"]]
     lines += ["", "LQR: the `lqr` law with Q = I, R = I (q_gap = q_velocity = q_current = r = 1, SI) on the "
               "0.3 mm plate, steady-state current estimator.", ""]
+    m = d.get("lqr_std_matching")
+    if m:
+        lines += [f"Sec. 6.2, LQR matched to mu's 0.3 mm plate-centre standard deviation under the same sensor "
+                  f"noise ({m['std_mu_m'] * 1e6:.3g} um): scaling R cannot (the LQR stays quieter), its estimator's "
+                  f"assumed force noise can: `{m['knob']}` = {m['value']:.4g} gives {m['std_lqr_m'] * 1e6:.4g} um "
+                  f"({m['message']}). The rows `lqr-matched` fly that LQR.", ""]
     return lines
 
 
@@ -108,9 +114,9 @@ def _differ(summary: Mapping[str, Any]) -> list[str]:
         f"{o['pulse_s'] * 1e3:.3g} ms) rather than on the control currents, and the trial randomisation "
         f"(sensor noise {o['noise_std_m'] * 1e6:.3g} um std, offsets +-{o['offset_m'] * 1e3:.3g} mm, "
         f"one-sample jitter, resistance +-{100 * o['resistance_drift']:.3g} %).",
-        "* The LQR is Q = I, R = I in SI units as printed (eq. 18); we did not retune it to match mu's "
-        "standard deviation at 0.3 mm (sec. 6.2: the paper says it did); `tune_lqr_to_match_std` in "
-        "`maglev_control.robust.hasegawa2006` does that matching if wanted.",
+        "* The LQR rows are Q = I, R = I in SI units as printed (eq. 18); the paper also says its LQR's 0.3 mm "
+        "standard deviation matched mu's (sec. 6.2), which ours does not: the `lqr-matched` rows are the LQR "
+        "tuned to match (`tune_lqr_to_match_std`, on the estimator's force-noise level).",
         "",
     ]
 
