@@ -53,8 +53,11 @@ def test_sigkill_then_repair_gives_a_readable_bag(tmp_path, ros_context) -> None
         killed_at: list[float] = []
 
         def kill_midway(t_s: float, total_s: float) -> None:
-            # Once a few chunks are durable and the run is under way: SIGKILL, no chance to clean up.
-            if not killed_at and t_s > 1.5 and mcap.stat().st_size > 100_000:
+            # Once chunks and a tally of them are durable and the run is under way: SIGKILL, no chance to
+            # clean up. (The tally follows its chunk; a kill between the two would leave no tally to check.)
+            if not killed_at and t_s > 1.5 and mcap.stat().st_size > 100_000 and (
+                mcap.read_bytes().count(b"maglev.accounting") >= 2
+            ):
                 os.kill(recorder.pid, signal.SIGKILL)
                 killed_at.append(t_s)
 

@@ -41,11 +41,12 @@ def node_commands(options: GraphOptions) -> list[list[str]]:
     return [plant, ctrl]
 
 
-def refuse_if_a_plant_runs(wait_s: float = 1.0, listen_s: float = 0.6) -> None:
+def refuse_if_a_plant_runs(wait_s: float = 2.0, listen_s: float = 2.0) -> None:
     """CliError if a live ``maglev_plant`` is on this domain (two plants break each other's lock-step).
 
     Discovery keeps a plant that exited listed for its lease time, so a plant seen in the graph
-    counts only if its ``gap`` topic is heard within ``listen_s`` (a lock-step plant re-sends its
+    counts only if its ``gap`` topic is heard within ``listen_s`` (matching a new subscription takes
+    up to a second or so; a lock-step plant re-sends its
     last sample every 0.25 s while it waits).
     """
     import rclpy
