@@ -17,18 +17,35 @@ from maglev_plant.plant_node import DATA_QOS
 from maglev_plant.ros_spin import make_executor, spin_until
 
 
-@pytest.fixture
-def rig():
-    """Plant and controller processes in lock-step on this test's domain; stopped with SIGINT."""
+def _start_rig(mode: str = "lockstep") -> list[subprocess.Popen]:
     args = ["--ros-args", "-p", "model:=ball_inoue", "-p", "rate_hz:=1000.0", "--log-level", "warn"]
-    procs = [subprocess.Popen([executable("maglev_control", "controller"), *args]),
-             subprocess.Popen([executable("maglev_plant", "plant"), *args, "-p", "duration_s:=600.0"])]
-    yield procs
+    return [subprocess.Popen([executable("maglev_control", "controller"), *args]),
+            subprocess.Popen([executable("maglev_plant", "plant"), *args, "-p", "duration_s:=600.0",
+                              "-p", f"mode:={mode}"])]
+
+
+def _stop_rig(procs: list[subprocess.Popen]) -> None:
     for p in procs:
         if p.poll() is None:
             p.send_signal(signal.SIGINT)
     codes = [p.wait(timeout=10) for p in procs]
     assert codes == [0, 0], "nodes must stop cleanly on SIGINT"
+
+
+@pytest.fixture
+def rig():
+    """Plant and controller processes in lock-step on this test's domain; stopped with SIGINT."""
+    procs = _start_rig()
+    yield procs
+    _stop_rig(procs)
+
+
+@pytest.fixture
+def realtime_rig():
+    """The same rig on the wall clock (1 kHz): it leaves the CPU to others, as a rig does."""
+    procs = _start_rig("realtime")
+    yield procs
+    _stop_rig(procs)
 
 
 def _statuses(ros_context, count: int, timeout_s: float = 20.0) -> list[ControllerStatus]:
@@ -78,7 +95,7 @@ def test_cli_controller_set_reports_rejection(rig) -> None:
     assert time.monotonic() < deadline
 
 
-def test_second_rig_on_the_domain_is_refused(rig, ros_context) -> None:
+def test_second_rig_on_the_domain_is_refused(realtime_rig, ros_context) -> None:
     assert _statuses(ros_context, 5), "the first rig did not come up"
     cli = [sys.executable, "-m", "maglev_experiments.cli.main", "up", "--duration", "0.5"]
     second = subprocess.run(cli, env=dict(os.environ), capture_output=True, text=True, timeout=60)
@@ -86,11 +103,11 @@ def test_second_rig_on_the_domain_is_refused(rig, ros_context) -> None:
     assert "already runs on ROS_DOMAIN_ID" in second.stderr
 
 
-def test_a_rig_starts_after_the_previous_one_stopped(rig, ros_context) -> None:
+def test_a_rig_starts_after_the_previous_one_stopped(realtime_rig, ros_context) -> None:
     assert _statuses(ros_context, 5), "the first rig did not come up"
-    for p in rig:  # stop the first rig: its participants may stay listed by discovery for a while
+    for p in realtime_rig:  # stop the first rig: its participants may stay listed by discovery for a while
         p.send_signal(signal.SIGINT)
-    assert [p.wait(timeout=10) for p in rig] == [0, 0]
+    assert [p.wait(timeout=10) for p in realtime_rig] == [0, 0]
     cli = [sys.executable, "-m", "maglev_experiments.cli.main", "up", "--duration", "0.2", "--json"]
     again = subprocess.run(cli, env=dict(os.environ), capture_output=True, text=True, timeout=60)
     assert again.returncode == 0, again.stderr
