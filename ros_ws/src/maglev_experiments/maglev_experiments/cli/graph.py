@@ -41,19 +41,18 @@ def node_commands(options: GraphOptions) -> list[list[str]]:
     return [plant, ctrl]
 
 
-def refuse_if_a_plant_runs(wait_s: float = 2.0, listen_s: float = 2.0) -> None:
-    """CliError if a live ``maglev_plant`` is on this domain (two plants break each other's lock-step).
+def refuse_if_a_plant_runs(listen_s: float = 3.0) -> None:
+    """CliError if a live plant publishes ``gap`` on this domain (two plants break each other's lock-step).
 
-    Discovery keeps a plant that exited listed for its lease time, so a plant seen in the graph
-    counts only if its ``gap`` topic is heard within ``listen_s`` (matching a new subscription takes
-    up to a second or so; a lock-step plant re-sends its
-    last sample every 0.25 s while it waits).
+    Listening is the test, not the node list: discovery keeps a plant that was killed listed for its
+    lease time, and node names arrive later than the topic match (1.7 s measured on this machine),
+    while a live plant is heard within ``listen_s`` (a lock-step plant re-sends its last sample every
+    0.25 s while it waits). An empty domain costs the full ``listen_s``.
     """
     import rclpy
     from maglev_interfaces.msg import GapMeasurement
     from rclpy.context import Context
 
-    from maglev_experiments.session import plant_running
     from maglev_plant.plant_node import DATA_QOS
     from maglev_plant.ros_spin import make_executor, spin_until
 
@@ -63,8 +62,6 @@ def refuse_if_a_plant_runs(wait_s: float = 2.0, listen_s: float = 2.0) -> None:
         node = rclpy.create_node("maglev_up_probe", context=context)
         executor = make_executor(context)
         executor.add_node(node)
-        if not plant_running(node, executor, "maglev_plant", wait_s):
-            return
         heard: list[bool] = []
         node.create_subscription(GapMeasurement, "gap", lambda _data: heard.append(True), DATA_QOS, raw=True)
         spin_until(executor, lambda: bool(heard), timeout_s=listen_s)
