@@ -63,7 +63,9 @@ def test_sigkill_then_repair_gives_a_readable_bag(tmp_path, ros_context) -> None
 
         protocol = HarmonicProtocol(freq_hz=12.0, n_periods=48)
         run = run_graph(
-            GraphOptions(rate_hz=RATE_HZ, duration_s=4.0, record_gaps=False),
+            # Wall-clock pace: a lock-step graph outruns a recorder process starved of CPU (a cold CI run)
+            # and the publishers' history then drops samples, which is not what this test is about.
+            GraphOptions(rate_hz=RATE_HZ, duration_s=4.0, record_gaps=False, mode="realtime"),
             extra_nodes=lambda ctx: [ForcingNode(protocol, RATE_HZ, context=ctx)],
             domain_id=int(os.environ["ROS_DOMAIN_ID"]),
             on_progress=kill_midway,
