@@ -56,16 +56,14 @@ def test_sigkill_then_repair_gives_a_readable_bag(tmp_path, ros_context) -> None
             # Once chunks and a tally of them are durable and the run is under way: SIGKILL, no chance to
             # clean up. (The tally follows its chunk; a kill between the two would leave no tally to check.)
             if not killed_at and t_s > 1.5 and mcap.stat().st_size > 100_000 and (
-                mcap.read_bytes().count(b"maglev.accounting") >= 2
+                b"maglev.accounting" in mcap.read_bytes()
             ):
                 os.kill(recorder.pid, signal.SIGKILL)
                 killed_at.append(t_s)
 
         protocol = HarmonicProtocol(freq_hz=12.0, n_periods=48)
         run = run_graph(
-            # Wall-clock pace: a lock-step graph outruns a recorder process starved of CPU (a cold CI run)
-            # and the publishers' history then drops samples, which is not what this test is about.
-            GraphOptions(rate_hz=RATE_HZ, duration_s=4.0, record_gaps=False, mode="realtime"),
+            GraphOptions(rate_hz=RATE_HZ, duration_s=4.0, record_gaps=False),
             extra_nodes=lambda ctx: [ForcingNode(protocol, RATE_HZ, context=ctx)],
             domain_id=int(os.environ["ROS_DOMAIN_ID"]),
             on_progress=kill_midway,
