@@ -55,7 +55,7 @@ def test_sigkill_then_repair_gives_a_readable_bag(tmp_path, ros_context) -> None
         def kill_midway(t_s: float, total_s: float) -> None:
             # Once chunks and a tally of them are durable and the run is under way: SIGKILL, no chance to
             # clean up. (The tally follows its chunk; a kill between the two would leave no tally to check.)
-            if not killed_at and t_s > 1.5 and mcap.stat().st_size > 100_000 and (
+            if not killed_at and t_s > 1.5 and mcap.stat().st_size > 400_000 and (
                 b"maglev.accounting" in mcap.read_bytes()
             ):
                 os.kill(recorder.pid, signal.SIGKILL)

@@ -37,7 +37,9 @@ from maglev_plant.ros_spin import run_nodes
 from maglev_plant.simulator import PlantSimulator, Sample
 from maglev_plant.wire import WireCodec, WireFormatError
 
-DATA_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+# Reliable with a deep history: a subscriber that stalls (a recorder process starting cold) gets
+# every sample re-sent as long as it is less than 1000 samples behind.
+DATA_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 MODE_OF = {"current": CoilCommand.MODE_CURRENT, "voltage": CoilCommand.MODE_VOLTAGE}
 EVENT_MSG_KIND = {
     PlantEventKind.CONTACT: PlantEvent.CONTACT,
