@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -28,13 +29,7 @@ def plot_bounds(curves: dict[str, MuBounds], path: str | Path, *, title: str = "
     ax.set_ylabel("mu")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7)
-    if title:
-        ax.set_title(title)
-    out = Path(path)
-    fig.tight_layout()
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
-    return out
+    return _finish(fig, ax, title, path)
 
 
 def plot_worst_case(curves: dict[str, WorstCaseCurve], path: str | Path, *, title: str = "") -> Path:
@@ -54,6 +49,13 @@ def plot_worst_case(curves: dict[str, WorstCaseCurve], path: str | Path, *, titl
     ax.set_ylabel("worst-case gain")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7)
+    return _finish(fig, ax, title, path)
+
+
+def _finish(fig: Any, ax: Any, title: str, path: str | Path) -> Path:
+    """Title, layout, write the PNG at ``path`` and close the figure."""
+    import matplotlib.pyplot as plt
+
     if title:
         ax.set_title(title)
     out = Path(path)

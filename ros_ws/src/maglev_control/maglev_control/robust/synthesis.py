@@ -135,9 +135,16 @@ def design_controller_file(
         "history": [vars(h) for h in res.history],
         "reference": prob.description,
     }
+    save_design(out, prob, k, design)
+    return {"success": True, "path": str(out), **design}
+
+
+def save_design(out: str | Path, prob: MuProblem, k: Any, design: dict[str, Any]) -> None:
+    """Write ``k`` designed on ``prob`` as the ``mu`` controller file the node runs: the problem's own
+    ``export`` when it has one, else the single-channel form (gap error, m -> coil voltage deviation, V)."""
     if prob.export is not None:
         prob.export(out, k, design)
-        return {"success": True, "path": str(out), **design}
+        return
     save_controller_file(
         out,
         k,
@@ -149,4 +156,3 @@ def design_controller_file(
         plant_info={"model": prob.plant_model, "parameter_set": prob.parameter_set},
         design=design,
     )
-    return {"success": True, "path": str(out), **design}

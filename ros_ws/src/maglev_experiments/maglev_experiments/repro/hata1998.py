@@ -47,19 +47,9 @@ def _summary(an: dict[str, Any]) -> dict[str, Any]:
 
 
 def _save(path: Path, problem: Any, k: Any, design: dict[str, Any]) -> str:
-    from maglev_control.robust import save_controller_file
+    from maglev_control.robust.synthesis import save_design
 
-    save_controller_file(
-        path,
-        k,
-        problem.nominal,
-        kind="mu",
-        input_names=("gap_error_m",),
-        output_names=("coil_voltage_dev_v",),
-        operating_point=problem.operating_point,
-        plant_info={"model": problem.plant_model, "parameter_set": problem.parameter_set},
-        design=design,
-    )
+    save_design(path, problem, k, design)
     return str(path)
 
 
@@ -193,83 +183,32 @@ def _comparison(results: dict[str, Any], ref: dict[str, float], gnom: dict[str, 
     def peak(name: str, mode: str, which: str) -> float:
         return float(results[name]["analysis"][mode][which]["upper_peak"])
 
-    rows = [
-        ("Gnom gain (5.6)", -28.9, gnom["ours"]["gain"], "g = 9.8 and unrounded k, x0 in the plant model"),
-        (
-            "K_mu RS peak, complex (9.2.1)",
-            ref["K_mu.rs_complex_peak"],
-            peak("K_mu", "complex", "robust_stability"),
-            "our own D-K run (fits, grid, LFT normalisation differ)",
-        ),
-        (
-            "K_mu RS peak, mixed",
-            ref["K_mu.rs_mixed_peak"],
-            peak("K_mu", "mixed", "robust_stability"),
-            "thesis: option 'u' bound, lower bound ~0 (not tight); ours is certified by our lower bound",
-        ),
-        (
-            "K_mu RP peak, complex",
-            ref["K_mu.rp_complex_peak"],
-            peak("K_mu", "complex", "robust_performance"),
-            "",
-        ),
-        ("K_mu RP peak, mixed", ref["K_mu.rp_mixed_peak"], peak("K_mu", "mixed", "robust_performance"), ""),
-        (
-            "K_mu-mix RS peak, complex",
-            ref["K_mu_mix.rs_complex_peak"],
-            peak("K_mu_mix", "complex", "robust_stability"),
-            "",
-        ),
-        (
-            "K_mu-mix RS peak, mixed",
-            ref["K_mu_mix.rs_mixed_peak"],
-            peak("K_mu_mix", "mixed", "robust_stability"),
-            "",
-        ),
-        (
-            "K_mu-mix RP peak, complex",
-            ref["K_mu_mix.rp_complex_peak"],
-            peak("K_mu_mix", "complex", "robust_performance"),
-            "",
-        ),
-        (
-            "K_mu-mix RP peak, mixed",
-            ref["K_mu_mix.rp_mixed_peak"],
-            peak("K_mu_mix", "mixed", "robust_performance"),
-            "",
-        ),
-        (
-            "K_add crossover rad/s (7.5.2)",
-            ref["K_add.crossover_rad_s"],
-            results["K_add"]["crossover_rad_s"],
-            "",
-        ),
-        ("K_mu crossover rad/s", ref["K_mu.crossover_rad_s"], results["K_mu"]["crossover_rad_s"], ""),
-        (
-            "K_mu-mix crossover rad/s",
-            ref["K_mu_mix.crossover_rad_s"],
-            results["K_mu_mix"]["crossover_rad_s"],
-            "",
-        ),
-        (
-            "K_mu order (full)",
-            ref["K_mu.order_full"],
-            results["K_mu"]["order"],
-            "D-scale fit orders chosen automatically",
-        ),
-        (
-            "K_mu order (reduced)",
-            ref["K_mu.order_reduced"],
-            results["K_mu_18"]["order"],
-            "truncated to 18 as in 7.5",
-        ),
+    peaks = [  # (controller, structure, test, thesis key, note); tables 9.2.x
+        ("K_mu", "complex", "RS", "K_mu.rs_complex_peak", "our own D-K run (fits, grid, LFT normalisation differ)"),
+        ("K_mu", "mixed", "RS", "K_mu.rs_mixed_peak",
+         "thesis: option 'u' bound, lower bound ~0 (not tight); ours is certified by our lower bound"),
+        ("K_mu", "complex", "RP", "K_mu.rp_complex_peak", ""),
+        ("K_mu", "mixed", "RP", "K_mu.rp_mixed_peak", ""),
+        ("K_mu_mix", "complex", "RS", "K_mu_mix.rs_complex_peak", ""),
+        ("K_mu_mix", "mixed", "RS", "K_mu_mix.rs_mixed_peak", ""),
+        ("K_mu_mix", "complex", "RP", "K_mu_mix.rp_complex_peak", ""),
+        ("K_mu_mix", "mixed", "RP", "K_mu_mix.rp_mixed_peak", ""),
+    ]
+    which = {"RS": "robust_stability", "RP": "robust_performance"}
+    label = {"K_mu": "K_mu", "K_mu_mix": "K_mu-mix"}
+    rows = [("Gnom gain (5.6)", -28.9, gnom["ours"]["gain"], "g = 9.8 and unrounded k, x0 in the plant model")]
+    rows += [(f"{label[name]} {test} peak, {mode}" + (" (9.2.1)" if i == 0 else ""), ref[key],
+              peak(name, mode, which[test]), note) for i, (name, mode, test, key, note) in enumerate(peaks)]
+    rows += [(f"{label.get(name, name)} crossover rad/s" + (" (7.5.2)" if name == "K_add" else ""),
+              ref[f"{name}.crossover_rad_s"], results[name]["crossover_rad_s"], "")
+             for name in ("K_add", "K_mu", "K_mu_mix")]
+    rows += [
+        ("K_mu order (full)", ref["K_mu.order_full"], results["K_mu"]["order"],
+         "D-scale fit orders chosen automatically"),
+        ("K_mu order (reduced)", ref["K_mu.order_reduced"], results["K_mu_18"]["order"], "truncated to 18 as in 7.5"),
         ("K_mu 1.2 mm order (full)", ref["K_mu_1.2mm.order_full"], results["K_mu_1.2mm"]["order"], ""),
-        (
-            "K_mu 1.2 mm order (reduced)",
-            ref["K_mu_1.2mm.order_reduced"],
-            results["K_mu_1.2mm_reduced"]["order"],
-            "lowest order keeping the RP peak within 2 %",
-        ),
+        ("K_mu 1.2 mm order (reduced)", ref["K_mu_1.2mm.order_reduced"], results["K_mu_1.2mm_reduced"]["order"],
+         "lowest order keeping the RP peak within 2 %"),
     ]
     return [{"quantity": q, "thesis": t, "ours": o, "note": n} for q, t, o, n in rows]
 
