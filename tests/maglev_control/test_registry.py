@@ -142,3 +142,15 @@ def test_linear_controller_is_immutable(inoue_plant) -> None:
         ctrl.Ad[0, 0] = 1.0
     with pytest.raises(dataclasses.FrozenInstanceError):
         ctrl.name = "x"  # type: ignore[misc]
+
+
+def test_errors_survive_pickling() -> None:
+    # A trial's error crosses from a worker process (a pool that cannot unpickle it breaks).
+    import pickle
+
+    from maglev_control.errors import ControllerDimensionError, ControllerRejected, SettingsError, UnknownLawError
+
+    for exc in (SettingsError("kp", "must be finite"), UnknownLawError("x", ["pd"]),
+                ControllerDimensionError("A", "not square"), ControllerRejected("no", field="kp")):
+        back = pickle.loads(pickle.dumps(exc))
+        assert type(back) is type(exc) and str(back) == str(exc) and vars(back) == vars(exc)

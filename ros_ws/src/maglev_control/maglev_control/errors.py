@@ -15,6 +15,9 @@ class UnknownLawError(MaglevControlError, KeyError):
         self.known = known
         super().__init__(f"unknown control law {name!r}; known laws: {', '.join(known) or '(none)'}")
 
+    def __reduce__(self) -> tuple:  # picklable: a trial's error crosses from a worker process
+        return type(self), (self.name, self.known)
+
     def __str__(self) -> str:  # KeyError quotes its argument; we want the sentence
         return str(self.args[0])
 
@@ -31,7 +34,11 @@ class SettingsError(MaglevControlError, ValueError):
 
     def __init__(self, field: str, message: str) -> None:
         self.field = field
+        self.message = message
         super().__init__(f"{field}: {message}")
+
+    def __reduce__(self) -> tuple:  # picklable: a trial's error crosses from a worker process
+        return type(self), (self.field, self.message)
 
 
 class ControllerDimensionError(MaglevControlError, ValueError):
@@ -39,7 +46,11 @@ class ControllerDimensionError(MaglevControlError, ValueError):
 
     def __init__(self, name: str, message: str) -> None:
         self.name = name
+        self.message = message
         super().__init__(f"{name}: {message}")
+
+    def __reduce__(self) -> tuple:
+        return type(self), (self.name, self.message)
 
 
 class LawDesignError(MaglevControlError, ValueError):
@@ -61,3 +72,10 @@ class ControllerRejected(MaglevControlError, ValueError):  # noqa: N818 - the na
         self.reason = reason
         self.field = field
         super().__init__(reason)
+
+    def __reduce__(self) -> tuple:
+        return _rejected, (self.reason, self.field)
+
+
+def _rejected(reason: str, field: str | None) -> ControllerRejected:
+    return ControllerRejected(reason, field=field)

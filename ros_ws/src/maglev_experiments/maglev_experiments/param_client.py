@@ -6,6 +6,7 @@ Uses rcl_interfaces' ``SetParameters``/``GetParameters``/``ListParameters`` serv
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import rclpy
@@ -14,21 +15,27 @@ from rcl_interfaces.srv import GetParameters, ListParameters, SetParameters
 from rclpy.context import Context
 from rclpy.parameter import Parameter, parameter_value_to_python
 
+from maglev_experiments.errors import GraphError
 from maglev_plant.ros_spin import make_executor
 
 
-class ParamClientError(RuntimeError):
-    """The node's parameter service did not answer in time."""
+class ParamClientError(GraphError):
+    """The node's parameter service did not answer in time (or ROS could not start here)."""
 
 
 class ParamClient:
     """``with ParamClient("/maglev_controller") as c: c.set({"controller": "lqr"})``."""
 
     def __init__(self, node: str, *, timeout_s: float = 5.0) -> None:
+        if not (math.isfinite(timeout_s) and timeout_s > 0):
+            raise ValueError(f"timeout_s: must be a finite number of seconds > 0, not {timeout_s!r}")
         self.target = node if node.startswith("/") else "/" + node
         self.timeout_s = timeout_s
         self._context = Context()
-        rclpy.init(context=self._context)
+        try:
+            rclpy.init(context=self._context)
+        except RuntimeError as exc:  # rclpy's RCLError: e.g. a ROS_DOMAIN_ID that is no domain
+            raise ParamClientError(f"cannot start ROS in this process: {exc}") from None
         self._node = rclpy.create_node("maglev_param_client", context=self._context,
                                        start_parameter_services=False)
         self._executor = make_executor(self._context)

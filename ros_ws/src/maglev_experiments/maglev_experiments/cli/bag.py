@@ -3,29 +3,31 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
-import time
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from maglev_experiments.analysis.bag_analysis import AnalyzeOptions, analyze_bag
+from maglev_experiments.analysis.bag_analysis import AnalyzeOptions, analyze_bag, bag_metadata
+from maglev_experiments.analysis.errors import AnalysisInputError
 from maglev_experiments.analysis.plots import write_figures
 from maglev_experiments.analysis.response import SweepOptions
 from maglev_experiments.analysis.tables import write_tables
 from maglev_experiments.analysis.transient import TransientOptions
+from maglev_experiments.bags.errors import BagError
 from maglev_experiments.bags.info import bag_info
 from maglev_experiments.bags.repair import repair_bag
-from maglev_experiments.cli.common import emit, progress
-
-
-def _progress_printer() -> Callable[[str, float, float], None]:
-    started = time.monotonic()
-
-    def show(label: str, done: float, total: float) -> None:
-        progress(label, done, total, started_s=started, now_s=time.monotonic())
-
-    return show
+from maglev_experiments.cli.common import (
+    CliError,
+    ProgressLine,
+    bag_directory,
+    count,
+    emit,
+    output_directory,
+    real,
+)
+from maglev_experiments.protocols import HarmonicProtocol
 
 
 def info_command(path: Path) -> dict[str, Any]:
@@ -42,8 +44,17 @@ def analyze_command(
     show_progress: bool = False,
 ) -> dict[str, Any]:
     """``maglev bag analyze DIR``: the analysis dict, plus ``files`` written (PNG/CSV/JSON)."""
-    prog = _progress_printer() if show_progress else None
-    analysis = analyze_bag(path, options=options, progress=prog)
+    line = ProgressLine() if show_progress else None
+    prog = line.update if line is not None else None
+    try:
+        analysis = analyze_bag(path, options=options, progress=prog)
+    except AnalysisInputError as exc:
+        if line is not None:
+            line.finish(f"{path}: not analysed")
+        shortfall = harmonic_shortfall(path, exc, options)
+        if shortfall is not None:
+            raise CliError(f"{path}: {shortfall}") from None
+        raise
     result = analysis.to_dict()
     files: list[Path] = []
     if plots_dir is not None:
@@ -52,7 +63,31 @@ def analyze_command(
         files += write_tables(analysis.result, tables_dir)
     if files:
         result["files"] = [str(f) for f in files]
+    if line is not None:
+        line.finish(f"{path}: analysed" + (f", {len(files)} files written" if files else ""))
     return result
+
+
+def harmonic_shortfall(path: Path, exc: AnalysisInputError, options: AnalyzeOptions | None) -> str | None:
+    """For a harmonic bag whose dwell is too short (the analysis says "step"): why, in the protocol's fields."""
+    if exc.argument != "step":
+        return None
+    try:
+        meta = bag_metadata(path)
+    except (BagError, ValueError, OSError):
+        return None
+    if meta.experiment is None or meta.experiment.protocol != HarmonicProtocol.name:
+        return None
+    names = {f.name for f in dataclasses.fields(HarmonicProtocol)}
+    params = {k: v for k, v in meta.experiment.protocol_params.items() if k in names}
+    if params.get("n_periods") is not None:  # the metadata adds the duration_s it implies
+        params.pop("duration_s", None)
+    try:
+        protocol = HarmonicProtocol(**params)
+    except (TypeError, ValueError):
+        return None
+    min_periods = (options or AnalyzeOptions()).sweep.min_periods
+    return protocol.analysis_shortfall(min_periods)
 
 
 def repair_command(path: Path, *, force: bool = False) -> dict[str, Any]:
@@ -156,33 +191,37 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     sub = bag.add_subparsers(dest="bag_command", metavar="SUBCOMMAND", required=True)
 
     info = sub.add_parser("info", help="topics, counts, experiment metadata, completeness")
-    info.add_argument("dir", type=Path, help="bag directory")
+    info.add_argument("dir", type=bag_directory, metavar="DIR", help="bag directory")
     info.add_argument("--json", action="store_true", help="print JSON")
     info.set_defaults(handler=_run_info)
 
     an = sub.add_parser("analyze", help="response curve, periods, spectra, jumps; or transient metrics")
-    an.add_argument("dir", type=Path, help="bag directory")
+    an.add_argument("dir", type=bag_directory, metavar="DIR", help="bag directory")
     an.add_argument("--json", action="store_true", help="print JSON")
-    an.add_argument("--plots", type=Path, metavar="OUTDIR", help="write PNG figures here")
-    an.add_argument("--tables", type=Path, metavar="OUTDIR", help="write CSV/JSON tables here")
+    an.add_argument("--plots", type=output_directory, metavar="OUTDIR", help="write PNG figures here")
+    an.add_argument("--tables", type=output_directory, metavar="OUTDIR", help="write CSV/JSON tables here")
     an.add_argument("--topic", help="GapMeasurement topic when the bag has several")
-    an.add_argument("--channel", type=int, default=0, help="gap sensor index (default 0)")
-    an.add_argument("--reference-gap-m", type=float, help="equilibrium gap for deviations, m")
+    an.add_argument("--channel", type=count(0, what="sensor index"), default=0, help="gap sensor index (default 0)")
+    an.add_argument("--reference-gap-m", type=real("m", gt=0), help="equilibrium gap for deviations, m")
     an.add_argument(
-        "--jump-ratio", type=float, default=SweepOptions.jump_ratio, help="amplitude ratio of a jump"
+        "--jump-ratio", type=real("", gt=1), default=SweepOptions.jump_ratio,
+        help=f"adjacent-step amplitude ratio (> 1) of a jump (default {SweepOptions.jump_ratio:g})",
     )
     an.add_argument(
-        "--max-multiple", type=int, default=SweepOptions.max_multiple, help="spectrum up to this x w/2"
+        "--max-multiple", type=count(1), default=SweepOptions.max_multiple,
+        help=f"spectrum up to this x w/2 (default {SweepOptions.max_multiple})",
     )
-    an.add_argument("--band-m", type=float, help="settling band half-width, m")
+    an.add_argument("--band-m", type=real("m", gt=0), help="settling band half-width, m")
     an.add_argument(
         "--band-fraction",
-        type=float,
+        type=real("", gt=0, lt=1),
         default=TransientOptions.band_fraction,
-        help="settling band as a fraction of the peak deviation (when --band-m is not given)",
+        help="settling band as a fraction (0..1) of the peak deviation (when --band-m is not given; "
+        f"default {TransientOptions.band_fraction:g})",
     )
     an.add_argument(
-        "--tail-s", type=float, default=TransientOptions.tail_s, help="steady-state tail length, s"
+        "--tail-s", type=real("s", gt=0), default=TransientOptions.tail_s,
+        help=f"steady-state tail length, s (default {TransientOptions.tail_s:g})",
     )
     an.add_argument(
         "--progress", action="store_true", help="show progress on stderr even when not a terminal"
@@ -190,10 +229,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     an.set_defaults(handler=_run_analyze)
 
     rep = sub.add_parser("repair", help="rebuild the MCAP summary and metadata.yaml of a crashed recording")
-    rep.add_argument("dir", type=Path, help="bag directory")
+    rep.add_argument("dir", type=bag_directory, metavar="DIR", help="bag directory")
     rep.add_argument("--force", action="store_true", help="rewrite even an intact bag")
     rep.add_argument("--json", action="store_true", help="print JSON")
     rep.set_defaults(handler=_run_repair)
 
 
-__all__ = ["add_parser", "analyze_command", "info_command", "repair_command"]
+__all__ = ["add_parser", "analyze_command", "harmonic_shortfall", "info_command", "repair_command"]

@@ -1,18 +1,183 @@
-"""Small helpers shared by the CLI command modules: output, --set parsing, errors."""
+"""Small helpers shared by the CLI command modules: validation at the edge, output, progress.
+
+Bad input is refused here, before anything starts, with a message that names the option and its
+unit: the argparse types (:func:`real`, :func:`count`, :func:`input_file`, ...) for single
+options, :func:`parse_range`, :func:`load_plant` and :func:`check_law_settings` for what needs
+more than one string. :mod:`maglev_experiments.cli.main` prints every error as one line.
+"""
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
+import os
+import re
 import sys
+import time
 from collections.abc import Callable, Mapping
-from typing import Any
+from pathlib import Path
+from typing import IO, Any
 
 import numpy as np
 
+__all__ = [
+    "MAX_ROS_DOMAIN_ID", "MIN_ETA_FRACTION", "MIN_ETA_WALL_S", "CliError", "ProgressLine", "bag_directory",
+    "check_law_settings", "check_ros_domain_id", "count", "emit", "input_file", "jsonable", "load_plant",
+    "new_directory", "node_name", "one_line", "output_directory", "output_file", "parse_assignments", "parse_range",
+    "parse_settings", "power_of_two", "progress", "real", "split_law_settings",
+]
+
+#: The DDS domains ROS 2 can use (the RTPS port of a higher domain overflows).
+MAX_ROS_DOMAIN_ID = 232
+#: A progress line shows an ETA only once its rate was measured over this much wall time (s) ...
+MIN_ETA_WALL_S = 1.0
+#: ... and over this fraction of the work, so a start-up pause or one early update never makes one.
+MIN_ETA_FRACTION = 0.02
+
 
 class CliError(Exception):
-    """A user error: printed as one line, exit status 2."""
+    """A user error: printed as one line, exit status ``exit_code`` (2; a subclass may say otherwise)."""
+
+    exit_code: int = 2
+
+
+# -- argparse types: ``type=real("Hz", gt=0)``; argparse puts the option name in front --------------
+
+
+def real(unit: str, *, gt: float | None = None, ge: float | None = None, le: float | None = None,
+         lt: float | None = None) -> Callable[[str], float]:
+    """An argparse type: a finite float within the given bounds, in ``unit`` (named in the message)."""
+    bounds = [f"{op} {b:g}" for op, b in ((">", gt), (">=", ge), ("<=", le), ("<", lt)) if b is not None]
+    wanted = "a finite number" + (f" {' and '.join(bounds)}" if bounds else "") + (f", in {unit}" if unit else "")
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {wanted}, got {text!r}") from None
+        if not (math.isfinite(value) and (gt is None or value > gt) and (ge is None or value >= ge)
+                and (le is None or value <= le) and (lt is None or value < lt)):
+            raise argparse.ArgumentTypeError(f"expected {wanted}, got {text!r}")
+        return value
+
+    parse.__name__ = "number"
+    return parse
+
+
+def count(minimum: int = 0, *, maximum: int | None = None, what: str = "") -> Callable[[str], int]:
+    """An argparse type: a whole number ``>= minimum`` (and ``<= maximum``); ``what`` says of what."""
+    wanted = f"a whole number >= {minimum}" + (f" and <= {maximum}" if maximum is not None else "")
+    wanted += f" ({what})" if what else ""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {wanted}, got {text!r}") from None
+        if value < minimum or (maximum is not None and value > maximum):
+            raise argparse.ArgumentTypeError(f"expected {wanted}, got {text!r}")
+        return value
+
+    parse.__name__ = "count"
+    return parse
+
+
+def power_of_two(text: str) -> int:
+    """An argparse type: 1, 2, 4, 8, ... (an orbit period in forcing periods)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1 or value & (value - 1):
+        raise argparse.ArgumentTypeError(f"expected 1, 2, 4, 8, ... (forcing periods), got {text!r}")
+    return value
+
+
+def input_file(text: str) -> Path:
+    """An argparse type: an existing regular file."""
+    path = Path(text)
+    if not path.exists():
+        raise argparse.ArgumentTypeError(f"{text}: no such file")
+    if not path.is_file():
+        raise argparse.ArgumentTypeError(f"{text}: is a directory, not a file" if path.is_dir()
+                                         else f"{text}: not a regular file")
+    return path
+
+
+def bag_directory(text: str) -> Path:
+    """An argparse type: an existing, non-empty directory (a bag or what is left of one)."""
+    path = Path(text)
+    if not path.exists():
+        raise argparse.ArgumentTypeError(f"{text}: no such directory")
+    if not path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text}: is a file, not a bag directory")
+    if not any(path.iterdir()):
+        raise argparse.ArgumentTypeError(f"{text}: is empty, not a bag (no metadata.yaml, no .mcap file)")
+    return path
+
+
+def output_directory(text: str) -> Path:
+    """An argparse type: a directory to write into (may not exist yet; must not be a file)."""
+    path = Path(text)
+    if path.exists() and not path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text}: exists and is not a directory")
+    parent = next((p for p in path.absolute().parents if p.exists()), None)
+    if parent is not None and not parent.is_dir():
+        raise argparse.ArgumentTypeError(f"{text}: {parent} is not a directory")
+    return path
+
+
+def new_directory(text: str) -> Path:
+    """An argparse type: a directory to create (it must not exist; a bag is never overwritten)."""
+    path = Path(text)
+    if path.exists():
+        raise argparse.ArgumentTypeError(f"{text}: exists already; a bag is never overwritten")
+    return output_directory(text)
+
+
+def output_file(text: str) -> Path:
+    """An argparse type: a file to write (its directory must exist; it must not be a directory)."""
+    path = Path(text)
+    if path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text}: is a directory, not a file")
+    if not path.absolute().parent.is_dir():
+        raise argparse.ArgumentTypeError(f"{text}: no directory {path.absolute().parent}")
+    return path
+
+
+_NODE_NAME = re.compile(r"/?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*")
+
+
+def node_name(text: str) -> str:
+    """An argparse type: a ROS node name (``/maglev_controller``, ``ns/node``)."""
+    if not _NODE_NAME.fullmatch(text):
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a ROS node name (letters, digits and _, not starting with a digit, "
+            "namespaces separated by /)")
+    return text
+
+
+# -- composite options -----------------------------------------------------------------------------
+
+
+def parse_range(text: str, option: str, unit: str, *, positive: bool = False) -> tuple[float, float]:
+    """``"8:16"`` -> (8.0, 16.0): finite, FROM < TO (and FROM > 0 when ``positive``); errors name ``option``."""
+    lo_text, sep, hi_text = text.partition(":")
+    try:
+        if not sep:
+            raise ValueError
+        lo, hi = float(lo_text), float(hi_text)
+    except ValueError:
+        raise CliError(f"{option} {text!r}: expected FROM:TO (numbers, in {unit})") from None
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise CliError(f"{option} {text!r}: FROM and TO must be finite ({unit})")
+    if positive and lo <= 0:
+        raise CliError(f"{option} {text!r}: FROM must be > 0 {unit}")
+    if lo >= hi:
+        kind = "empty" if lo == hi else "reversed"
+        raise CliError(f"{option} {text!r}: the range is {kind}; FROM must be below TO ({unit})")
+    return lo, hi
 
 
 def parse_assignments(items: list[str] | None, *, option: str = "--set") -> dict[str, float]:
@@ -20,7 +185,7 @@ def parse_assignments(items: list[str] | None, *, option: str = "--set") -> dict
     out: dict[str, float] = {}
     for item in items or []:
         name, sep, value = item.partition("=")
-        if not sep or not name:
+        if not sep or not name.strip():
             raise CliError(f"{option} {item!r}: expected name=value")
         try:
             number = float(value)
@@ -38,7 +203,7 @@ def parse_settings(items: list[str] | None, *, option: str = "--set") -> dict[st
     out: dict[str, float | str | bool] = {}
     for item in items or []:
         name, sep, value = item.partition("=")
-        if not sep or not name or not value:
+        if not sep or not name.strip() or not value:
             raise CliError(f"{option} {item!r}: expected name=value")
         try:
             number = float(value)
@@ -50,6 +215,99 @@ def parse_settings(items: list[str] | None, *, option: str = "--set") -> dict[st
             raise CliError(f"{option} {item!r}: the value must be finite")
         out[name.strip()] = number
     return out
+
+
+def split_law_settings(values: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:
+    """``{"mass_kg": .., "pd.kp": ..}`` -> model overrides, and settings per law."""
+    model: dict[str, Any] = {}
+    laws: dict[str, dict[str, Any]] = {}
+    for name, value in values.items():
+        law, dot, setting = name.partition(".")
+        if dot:
+            laws.setdefault(law, {})[setting] = value
+        else:
+            model[name] = value
+    return model, laws
+
+
+def one_line(text: str) -> str:
+    """``text`` on one line: its non-blank lines, stripped, joined by "; "."""
+    return "; ".join(line.strip() for line in text.splitlines() if line.strip())
+
+
+def _message(exc: Exception, field: str, source: str | None = None) -> str:
+    """An error's message without its ``field[ in source]: `` prefix."""
+    text = str(exc)
+    prefix = field + (f" in {source}" if source else "") + ": "
+    return text[len(prefix):] if text.startswith(prefix) else text
+
+
+def load_plant(model: str, params: str | None = None, overrides: Mapping[str, float] | None = None, *,
+               model_option: str = "--model", params_option: str = "--params", set_option: str = "--set") -> Any:
+    """The plant model ``model`` (``--params`` set or file, ``--set`` overrides); errors name the option."""
+    from maglev_plant.errors import ParameterError, UnknownModelError
+    from maglev_plant.models import load_model, model_class
+
+    try:
+        model_class(model)
+    except UnknownModelError as exc:
+        raise CliError(f"{model_option}: {exc}") from None
+    if params and ("/" in params or params.endswith((".yaml", ".yml"))):
+        path = Path(params)
+        if not path.is_file():
+            raise CliError(f"{params_option} {params}: " + ("is a directory, not a parameter file"
+                                                            if path.is_dir() else "no such file"))
+    try:
+        return load_model(model, params or None, overrides)
+    except UnknownModelError as exc:
+        raise CliError(f"{params_option}: {exc}") from None
+    except ParameterError as exc:
+        if exc.source == "overrides":
+            raise CliError(f"{set_option} {exc.field}: {_message(exc, exc.field, exc.source)}") from None
+        where = params or model_class(model).default_parameter_set
+        field = "" if exc.field == "<file>" else f"{exc.field}: "
+        raise CliError(f"{params_option} {where}: {field}{_message(exc, exc.field, exc.source)}") from None
+
+
+def check_law_settings(plant_model: Any, controller: str | None, settings: Mapping[str, Mapping[str, Any]], *,
+                       controller_option: str = "--controller", set_option: str = "--set") -> None:
+    """Refuse an unknown ``controller`` or law, and any setting its law does not accept (named)."""
+    from maglev_control import SettingsError, UnknownLawError, get_law
+    from maglev_control.plant_info import command_unit
+
+    if controller is not None:
+        try:
+            get_law(controller)
+        except UnknownLawError as exc:
+            raise CliError(f"{controller_option}: {exc}") from None
+    lin = plant_model.linearize() if settings else None
+    for law_name, values in settings.items():
+        try:
+            law = get_law(law_name)
+        except UnknownLawError as exc:
+            raise CliError(f"{set_option} {law_name}.{next(iter(values), '')}: {exc}") from None
+        try:
+            law.make_settings(lin, dict(values))
+        except SettingsError as exc:
+            message = _message(exc, exc.field).replace("{u}", command_unit(lin))  # (the unit is a template)
+            raise CliError(f"{set_option} {law_name}.{exc.field}: {message}") from None
+
+
+def check_ros_domain_id(value: str | int | None = None, *, option: str = "ROS_DOMAIN_ID") -> int | None:
+    """The DDS domain ``value`` (default: the ``ROS_DOMAIN_ID`` environment variable) checked, or None."""
+    text = os.environ.get("ROS_DOMAIN_ID", "") if value is None else str(value)
+    if not text.strip():
+        return None
+    try:
+        domain = int(text)
+    except ValueError:
+        domain = -1
+    if not 0 <= domain <= MAX_ROS_DOMAIN_ID:
+        raise CliError(f"{option}={text!r}: must be a whole number 0-{MAX_ROS_DOMAIN_ID} (the DDS domain)")
+    return domain
+
+
+# -- output ------------------------------------------------------------------------------------------
 
 
 def jsonable(value: Any) -> Any:
@@ -76,15 +334,77 @@ def emit(result: Mapping[str, Any], as_json: bool, text: Callable[[Mapping[str, 
         sys.stdout.write(text(result).rstrip("\n") + "\n")
 
 
+# -- progress ------------------------------------------------------------------------------------------
+
+
+def _bar(frac: float, width: int = 30) -> str:
+    filled = int(frac * width)
+    return "#" * filled + "-" * (width - filled)
+
+
+class ProgressLine:
+    """A progress bar redrawn in place on one line of ``stream`` (stderr), closed by :meth:`finish`.
+
+    The ETA comes from the rate measured since the first update (so the time spent bringing a
+    graph up before it is not counted) and is shown only once that rate was measured over
+    ``MIN_ETA_WALL_S`` of wall time and ``MIN_ETA_FRACTION`` of the work; until then the line
+    has no ETA at all. ``clock`` (s) is injectable for tests.
+    """
+
+    def __init__(self, stream: IO[str] | None = None, *, clock: Callable[[], float] = time.monotonic,
+                 min_interval_s: float = 0.2) -> None:
+        self.stream = stream if stream is not None else sys.stderr
+        self.clock = clock
+        self.min_interval_s = min_interval_s
+        self._first: tuple[float, float] | None = None  # (time, fraction) of the first update
+        self._drawn_at: float | None = None
+        self._width = 0
+
+    def eta_s(self, frac: float, now_s: float) -> float | None:
+        """Seconds left at ``frac`` done, or None while the rate is not known well enough."""
+        if self._first is None:
+            return None
+        t0, f0 = self._first
+        if now_s - t0 < MIN_ETA_WALL_S or frac - f0 < MIN_ETA_FRACTION:
+            return None
+        return (1.0 - frac) * (now_s - t0) / (frac - f0)
+
+    def update(self, label: str, done: float, total: float) -> None:
+        """Redraw with ``done`` of ``total`` (any unit); throttled to one redraw per ``min_interval_s``."""
+        now = self.clock()
+        frac = 0.0 if total <= 0 else min(max(done / total, 0.0), 1.0)
+        if self._first is None:
+            self._first = (now, frac)
+        elif self._drawn_at is not None and now - self._drawn_at < self.min_interval_s:
+            return
+        eta = self.eta_s(frac, now)
+        line = f"{label} [{_bar(frac)}] {frac * 100:5.1f} %" + ("" if eta is None else f"  ETA {eta:.1f} s")
+        self._write(line, end="")
+        self._drawn_at = now
+
+    def finish(self, summary: str) -> None:
+        """Replace the bar by ``summary`` (what ran) and end the line."""
+        self._write(summary, end="\n")
+        self._first, self._drawn_at, self._width = None, None, 0
+
+    def _write(self, line: str, *, end: str) -> None:
+        pad = " " * max(0, self._width - len(line))
+        self.stream.write(("\r" if self._width else "") + line + pad + end)
+        self.stream.flush()
+        self._width = 0 if end else len(line)
+
+
 def progress(label: str, done: float, total: float, *, started_s: float, now_s: float) -> None:
-    """One-line progress bar with ETA on stderr (only when stderr is a terminal or forced)."""
+    """One-line progress bar on stderr, stateless (for callers without a :class:`ProgressLine`).
+
+    The ETA, from the mean rate since ``started_s``, is shown only after ``MIN_ETA_WALL_S`` and
+    ``MIN_ETA_FRACTION`` of the work; the line ends at 100 %.
+    """
     frac = 0.0 if total <= 0 else min(max(done / total, 0.0), 1.0)
-    width = 30
-    bar = "#" * int(frac * width) + "-" * (width - int(frac * width))
     elapsed = now_s - started_s
-    eta = (elapsed / frac - elapsed) if frac > 0 else float("nan")
-    eta_text = f"{eta:5.1f} s" if math.isfinite(eta) else "  ?  s"
-    sys.stderr.write(f"\r{label} [{bar}] {frac * 100:5.1f} %  ETA {eta_text}")
+    known = elapsed >= MIN_ETA_WALL_S and frac >= MIN_ETA_FRACTION
+    eta = f"  ETA {elapsed / frac - elapsed:5.1f} s" if known else " " * 14  # (blank: same width)
+    sys.stderr.write(f"\r{label} [{_bar(frac)}] {frac * 100:5.1f} %{eta}")
     if frac >= 1.0:
         sys.stderr.write("\n")
     sys.stderr.flush()

@@ -11,8 +11,7 @@ from typing import Any
 
 import yaml
 
-from maglev_experiments.cli.common import CliError, emit
-from maglev_experiments.param_client import ParamClient
+from maglev_experiments.cli.common import CliError, check_ros_domain_id, emit, node_name, real
 
 
 def parse_value(text: str) -> Any:
@@ -23,20 +22,35 @@ def parse_value(text: str) -> Any:
         return text
 
 
+def _client(node: str, timeout_s: float) -> Any:
+    """A :class:`~maglev_experiments.param_client.ParamClient` (rclpy is imported only here)."""
+    from maglev_experiments.param_client import ParamClient
+
+    check_ros_domain_id()
+    return ParamClient(node, timeout_s=timeout_s)
+
+
 def set_params(node: str, values: dict[str, Any], timeout_s: float) -> dict[str, Any]:
-    with ParamClient(node, timeout_s=timeout_s) as client:
+    with _client(node, timeout_s) as client:
         results = client.set(values)
     return {"node": node, "results": [{"name": n, "successful": ok, "reason": why} for n, ok, why in results]}
 
 
 def get_params(node: str, names: list[str], timeout_s: float) -> dict[str, Any]:
-    with ParamClient(node, timeout_s=timeout_s) as client:
+    with _client(node, timeout_s) as client:
         return {"node": node, "values": client.get(names)}
 
 
 def list_params(node: str, timeout_s: float) -> dict[str, Any]:
-    with ParamClient(node, timeout_s=timeout_s) as client:
+    with _client(node, timeout_s) as client:
         return {"node": node, "names": client.list()}
+
+
+def _parameter_name(text: str) -> str:
+    """An argparse type: a ROS parameter name (``pd.kp``)."""
+    if not text or any(c.isspace() for c in text):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a parameter name (no spaces, not empty)")
+    return text
 
 
 def _text_set(r: dict[str, Any]) -> str:
@@ -80,10 +94,12 @@ def _handle_param_list(args: argparse.Namespace) -> int:
 
 def _common(p: argparse.ArgumentParser, node_default: str | None) -> None:
     if node_default is None:
-        p.add_argument("node", help="fully qualified node name, e.g. /maglev_controller")
+        p.add_argument("node", type=node_name, help="fully qualified node name, e.g. /maglev_controller")
     else:
-        p.add_argument("--node", default=node_default, help=f"controller node (default {node_default})")
-    p.add_argument("--timeout", type=float, default=5.0, help="seconds to wait for the node's service")
+        p.add_argument("--node", type=node_name, default=node_default,
+                       help=f"controller node (default {node_default})")
+    p.add_argument("--timeout", type=real("s", gt=0), default=5.0,
+                   help="seconds to wait for the node's service (default 5)")
     p.add_argument("--json", action="store_true", help="print JSON for scripts")
 
 
@@ -104,12 +120,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     psub = p.add_subparsers(dest="action", metavar="ACTION", required=True)
     ps = psub.add_parser("set", help="set one parameter (value parsed as YAML, like ros2 param set)")
     _common(ps, None)
-    ps.add_argument("name")
-    ps.add_argument("value")
+    ps.add_argument("name", type=_parameter_name, help="parameter name, e.g. pd.kp")
+    ps.add_argument("value", help="new value, read as YAML (1 -> int, 1.0 -> float, lqr -> text)")
     ps.set_defaults(handler=_handle_param_set)
     pg = psub.add_parser("get", help="print one parameter")
     _common(pg, None)
-    pg.add_argument("name")
+    pg.add_argument("name", type=_parameter_name, help="parameter name, e.g. controller")
     pg.set_defaults(handler=_handle_param_get)
     pl = psub.add_parser("list", help="list a node's parameter names")
     _common(pl, None)

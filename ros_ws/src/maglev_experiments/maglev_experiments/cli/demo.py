@@ -41,7 +41,17 @@ from pathlib import Path
 from typing import Any
 
 from maglev_experiments.analysis.transient import TransientOptions, transient_metrics
-from maglev_experiments.cli.common import emit, progress
+from maglev_experiments.cli.common import (
+    MAX_ROS_DOMAIN_ID,
+    CliError,
+    ProgressLine,
+    count,
+    emit,
+    load_plant,
+    one_line,
+    output_directory,
+    real,
+)
 from maglev_experiments.cli.experiment import experiment_command
 from maglev_experiments.forcing import ForcingNode
 from maglev_experiments.graph import GraphOptions, Switch, run_graph
@@ -61,6 +71,8 @@ SEGMENTS = (
     (14.4, 14.8, 0.1, 12, 8),
 )
 PAPER_PD_HZ = (12.2, 12.3)  # Inoue Fig. 6: period 1 at 12.3 Hz, period 2 at 12.2 Hz
+IMPULSE_AT_S = 0.5  # --impulse: the pulse comes this long after the start of each half, s
+PULSE_S = 0.002
 
 
 def sweep_goals(
@@ -94,6 +106,8 @@ def sweep_demo(outdir: Path, *, show_progress: bool = False, rate_hz: float = DE
         model="ball_inoue", params="inoue2004_theory", controller="pd", rate_hz=rate_hz, duration_s=1.0
     )
     bag = outdir / "bag"
+    if bag.exists():
+        raise CliError(f"--out {outdir}: holds a bag already ({bag}); give a new directory")
     result = experiment_command(
         sweep_goals(),
         bag,
@@ -179,25 +193,29 @@ def impulse_demo(
     show_progress: bool = False,
 ) -> dict[str, Any]:
     """Impulse at 0.5 s (PD), switch to LQR at half time, second impulse after the switch."""
+    shortest_s = 2 * (IMPULSE_AT_S + PULSE_S)
+    if not duration_s >= shortest_s:
+        raise CliError(f"--duration: must be >= {shortest_s:g} s (an impulse {IMPULSE_AT_S:g} s into each half), "
+                       f"not {duration_s:g}")
     half = duration_s / 2
     protocol = ImpulseProtocol(
-        impulse=impulse_n_s, pulse_s=0.002, at_s=0.5, count=2, period_s=half, duration_s=duration_s
+        impulse=impulse_n_s, pulse_s=PULSE_S, at_s=IMPULSE_AT_S, count=2, period_s=half, duration_s=duration_s
     )
     options = GraphOptions(model=model, controller="pd", rate_hz=rate_hz, duration_s=duration_s)
-    t0 = time.monotonic()
+    line = ProgressLine() if show_progress else None
     run = run_graph(
         options,
         switches=[Switch(half, "lqr")],
         extra_nodes=lambda ctx: [ForcingNode(protocol, rate_hz, context=ctx)],
-        on_progress=(lambda t, T: progress("demo", t, T, started_s=t0, now_s=time.monotonic()))
-        if show_progress
-        else None,
+        on_progress=(lambda t, total: line.update("demo", t, total)) if line is not None else None,
     )
+    if line is not None:
+        line.finish(f"demo: {run.samples} samples ({run.samples / rate_hz:g} s of plant time) in {run.wall_s:.1f} s")
     t = run.sample_index / rate_hz
     gap = run.gap_m
     setpoint = gap[0]
     phases = []
-    for name, start, stop in (("pd", 0.5, half), ("lqr", half + 0.5, duration_s)):
+    for name, start, stop in (("pd", IMPULSE_AT_S, half), ("lqr", half + IMPULSE_AT_S, duration_s)):
         sel = (t >= start - 0.01) & (t < stop)
         metrics = transient_metrics(t[sel], gap[sel], t_event_s=start, target_m=setpoint,
                                     options=TransientOptions(band_m=band_m, tail_s=0.2))
@@ -254,12 +272,17 @@ def _handle(args: argparse.Namespace) -> int:
     # running `maglev up`) would answer on the same topics and break the lock-step.
     from maglev_experiments.session import private_domain_id
 
+    if args.impulse:
+        load_plant(args.model)
+    elif args.model != "ball_inoue":
+        raise CliError(f"--model {args.model}: the sweep demo is Inoue's experiment on ball_inoue; "
+                       "other models only with --impulse")
     os.environ["ROS_DOMAIN_ID"] = str(private_domain_id() if args.domain_id is None else args.domain_id)
     show = not args.json and (args.progress or sys.stderr.isatty())
     if args.impulse:
         result = impulse_demo(
             args.model,
-            args.rate or 1000.0,
+            1000.0 if args.rate is None else args.rate,
             args.duration,
             args.impulse_mns * 1e-3,
             args.band_mm * 1e-3,
@@ -268,10 +291,10 @@ def _handle(args: argparse.Namespace) -> int:
         emit(result, args.json, impulse_text)
         return 1 if result["faulted"] else 0
     outdir = args.out or Path(tempfile.mkdtemp(prefix="maglev_demo_"))
-    result = sweep_demo(outdir, show_progress=show, rate_hz=args.rate or DEMO_RATE_HZ)
+    result = sweep_demo(outdir, show_progress=show, rate_hz=DEMO_RATE_HZ if args.rate is None else args.rate)
     emit(result, args.json, sweep_text)
     if not result["success"]:
-        print(f"maglev demo: {result['message']}", file=sys.stderr)
+        print(f"maglev demo: {one_line(result['message']) or 'the sweep did not finish'}", file=sys.stderr)
         return 1
     return 0
 
@@ -283,10 +306,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description=__doc__,
     )
-    p.add_argument("--out", type=Path, help="directory for the bag and figures (default: a new temp dir)")
+    p.add_argument("--out", type=output_directory,
+                   help="directory for the bag and figures (default: a new temp dir)")
     p.add_argument(
         "--rate",
-        type=float,
+        type=real("Hz", gt=0),
         default=None,
         help=f"sample rate, Hz (default {DEMO_RATE_HZ:g}; --impulse: 1000)",
     )
@@ -297,10 +321,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         help="the earlier demo: impulse under PD, switch to LQR, impulse, settling times",
     )
     p.add_argument("--model", default="ball_inoue", help="--impulse: ball_inoue | ball_hata")
-    p.add_argument("--duration", type=float, default=4.0, help="--impulse: simulated time, s")
-    p.add_argument("--impulse-mns", type=float, default=5.0, help="--impulse: voice-coil impulse, mN s")
-    p.add_argument("--band-mm", type=float, default=0.05, help="--impulse: settling band, mm")
-    p.add_argument("--domain-id", type=int, default=None,
+    p.add_argument("--duration", type=real("s", gt=0), default=4.0,
+                   help=f"--impulse: simulated time, s (default 4, at least {2 * (IMPULSE_AT_S + PULSE_S):g})")
+    p.add_argument("--impulse-mns", type=real("mN s"), default=5.0, help="--impulse: voice-coil impulse, mN s")
+    p.add_argument("--band-mm", type=real("mm", gt=0), default=0.05, help="--impulse: settling band, mm")
+    p.add_argument("--domain-id", type=count(0, maximum=MAX_ROS_DOMAIN_ID, what="DDS domain"), default=None,
                    help="ROS domain of the demo's graph (default: a private one, so it cannot collide)")
     p.add_argument("--json", action="store_true", help="print JSON for scripts")
     p.set_defaults(handler=_handle)

@@ -5,11 +5,11 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import math
 import shutil
 import sys
 import tempfile
-import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -19,9 +19,29 @@ from maglev_experiments.analysis.bag_analysis import AnalyzeOptions
 from maglev_experiments.analysis.errors import AnalysisError
 from maglev_experiments.analysis.response import SweepOptions
 from maglev_experiments.cli.bag import analyze_command, analyze_text
-from maglev_experiments.cli.common import CliError, emit, progress
+from maglev_experiments.cli.common import (
+    CliError,
+    ProgressLine,
+    check_law_settings,
+    check_ros_domain_id,
+    emit,
+    load_plant,
+    new_directory,
+    one_line,
+    output_directory,
+    parse_assignments,
+    real,
+    split_law_settings,
+)
 from maglev_experiments.graph import GraphOptions
-from maglev_experiments.protocols import get_protocol, list_protocols, protocol_from_dict
+from maglev_experiments.protocols import (
+    HarmonicProtocol,
+    Protocol,
+    SweepProtocol,
+    get_protocol,
+    list_protocols,
+    protocol_from_dict,
+)
 from maglev_experiments.session import SessionOptions, SessionResult, run_experiments
 
 
@@ -51,16 +71,16 @@ def split_settings(items: Sequence[str] | None) -> tuple[dict[str, float], dict[
     """``--set`` items: ``law.setting=value`` (controller) and ``field=value`` (plant parameter)."""
     law: dict[str, float] = {}
     plant: dict[str, float] = {}
-    for item in items or []:
-        name, sep, text = item.partition("=")
-        try:
-            value = float(text)
-        except ValueError:
-            raise CliError(f"--set {item!r}: expected name=number") from None
-        if not sep or not name.strip():
-            raise CliError(f"--set {item!r}: expected name=number")
-        (law if "." in name else plant)[name.strip()] = value
+    for name, value in parse_assignments(list(items or [])).items():
+        (law if "." in name else plant)[name] = value
     return law, plant
+
+
+def check_rig(graph: GraphOptions, plant_overrides: Mapping[str, float] | None = None) -> None:
+    """Refuse a bad ``--model``, ``--params``, ``--controller`` or ``--set`` before anything starts."""
+    plant = load_plant(graph.model, graph.params or None, plant_overrides)
+    _, per_law = split_law_settings(graph.controller_settings)
+    check_law_settings(plant, graph.controller, per_law)
 
 
 def derived_parameter_set(
@@ -92,24 +112,62 @@ def derived_parameter_set(
     return out
 
 
-def progress_printer(durations_s: Sequence[float], label: str) -> Callable[[int, Any], None]:
-    """Feedback -> one progress bar over all goals (weighted by their plant time), ETA on stderr."""
-    total = sum(durations_s)
-    before = [sum(durations_s[:i]) for i in range(len(durations_s))]
-    started, last = time.monotonic(), [0.0]
+class ExperimentProgress:
+    """Feedback of ``goals`` -> one progress line over all of them (weighted by their plant time).
 
-    def show(index: int, feedback: Any) -> None:
-        now = time.monotonic()
-        if now - last[0] < 0.2 and feedback.progress < 1.0:
-            return
-        last[0] = now
-        done = before[index] + feedback.progress * durations_s[index]
-        step = f" step {feedback.sweep_step}" if feedback.sweep_step >= 0 else ""
-        where = f"{label}{step} {feedback.freq_hz:6.3f} Hz {feedback.amplitude_m * 1e3:6.3f} mm"
-        # (kept below 100 %: the caller ends the line when the session is over)
-        progress(where, min(done, 0.9999 * total), total, started_s=started, now_s=now)
+    The line names the protocol, the sweep step (sweeps only), the forcing frequency (while there
+    is one) and the response amplitude; :meth:`finish` replaces it by what ran.
+    """
 
-    return show
+    def __init__(self, protocols: Sequence[Protocol], line: ProgressLine | None = None) -> None:
+        self.protocols = list(protocols)
+        self.durations_s = [p.total_duration_s for p in self.protocols]
+        self.before_s = [sum(self.durations_s[:i]) for i in range(len(self.durations_s))]
+        self.line = line or ProgressLine()
+
+    def __call__(self, index: int, feedback: Any) -> None:
+        protocol = self.protocols[index]
+        label = protocol.name
+        if isinstance(protocol, SweepProtocol) and feedback.sweep_step >= 0:
+            label += f" step {feedback.sweep_step + 1}/{len(protocol.steps())}"
+        if feedback.freq_hz > 0:
+            label += f" {feedback.freq_hz:.3f} Hz"
+        label += f" {feedback.amplitude_m * 1e3:.3f} mm"
+        done = self.before_s[index] + feedback.progress * self.durations_s[index]
+        self.line.update(label, done, sum(self.durations_s))
+
+    def finish(self, session: SessionResult | None) -> None:
+        """End the line with what ran (``None``: the session raised before it had a result)."""
+        self.line.finish("experiment stopped" if session is None else run_summary(session, self.protocols))
+
+
+def describe_protocol(protocol: Protocol) -> str:
+    """A few words on what ``protocol`` runs: ``harmonic 25 Hz, 5 periods``."""
+    if isinstance(protocol, HarmonicProtocol):
+        length = (f"{protocol.n_periods} periods" if protocol.n_periods is not None
+                  else f"{protocol.total_duration_s:g} s")
+        return f"harmonic {protocol.freq_hz:g} Hz, {length}"
+    if isinstance(protocol, SweepProtocol):
+        return f"sweep {protocol.from_hz:g} -> {protocol.to_hz:g} Hz, {len(protocol.steps())} steps"
+    return f"{protocol.name}, {protocol.total_duration_s:g} s"
+
+
+def run_summary(session: SessionResult, protocols: Sequence[Protocol]) -> str:
+    """One line on what ran: protocols, outcome, samples, plant and wall time."""
+    what = describe_protocol(protocols[0]) if len(protocols) == 1 else f"{len(protocols)} goals"
+    state = "done" if session.success else ("stopped: " + one_line(session.message or "no goal ran"))
+    plant_s = sum(g.samples / g.summary["rate_hz"] for g in session.goals if g.summary.get("rate_hz"))
+    busy_s = sum(g.wall_s for g in session.goals)
+    return (f"{what}: {state}; {session.samples} samples ({plant_s:.3g} s of plant time) "
+            f"in {busy_s:.1f} s ({session.wall_s:.1f} s with the start-up)")
+
+
+def harmonic_shortfall(exc: Exception, protocols: Sequence[Protocol]) -> str | None:
+    """A too-short dwell (the analysis says "step") of a harmonic run, said in the harmonic's own fields."""
+    if getattr(exc, "argument", None) != "step":
+        return None
+    reasons = (p.analysis_shortfall(SweepOptions.min_periods) for p in protocols if isinstance(p, HarmonicProtocol))
+    return next(filter(None, reasons), None)
 
 
 def experiment_command(
@@ -125,26 +183,35 @@ def experiment_command(
     jump_ratio: float = SweepOptions.jump_ratio,
     show_progress: bool = False,
 ) -> dict[str, Any]:
-    """Run ``goals`` into ``bag`` and analyse it; the dict ``--json`` prints."""
-    for name, params in goals:
-        protocol_from_dict(name, params)  # ProtocolError names the field before anything starts
+    """Run ``goals`` into ``bag`` and analyse it; the dict ``--json`` prints.
+
+    Every input is checked before anything starts (a bad one raises, naming its option or field).
+    """
+    if not goals:
+        raise CliError("no goal to run")
+    protocols = [protocol_from_dict(name, params) for name, params in goals]  # ProtocolError names the field
     if bag.exists():
         raise CliError(f"--bag {bag}: exists already; a bag is never overwritten")
+    if timeout_s is not None and not (math.isfinite(timeout_s) and timeout_s > 0):
+        raise CliError(f"--timeout: must be a finite wall time > 0 s, not {timeout_s!r}")
+    check_rig(graph, plant_overrides)
+    check_ros_domain_id()
+
     scratch = Path(tempfile.mkdtemp(prefix="maglev_params_"))
     label = graph.params or "default set"
     if plant_overrides:
         derived = derived_parameter_set(graph.model, graph.params or None, plant_overrides, scratch)
         label = yaml.safe_load(derived.read_text(encoding="utf-8"))["name"]
         graph = dataclasses.replace(graph, params=str(derived))
-    durations = [protocol_from_dict(n, p).total_duration_s for n, p in goals]
-    feedback = progress_printer(durations, goals[0][0]) if show_progress else None
+    feedback = ExperimentProgress(protocols) if show_progress else None
+    session = None
     try:
         session = run_experiments(
             goals, bag, SessionOptions(graph=graph, attach=attach, timeout_s=timeout_s), on_feedback=feedback
         )
     finally:
-        if show_progress:
-            sys.stderr.write("\n")
+        if feedback is not None:
+            feedback.finish(session)
         if plant_overrides and bag.is_dir():
             shutil.copy(scratch / "plant_params.yaml", bag / "plant_params.yaml")
         shutil.rmtree(scratch, ignore_errors=True)
@@ -153,8 +220,8 @@ def experiment_command(
         try:
             options = AnalyzeOptions(sweep=SweepOptions(jump_ratio=jump_ratio))
             result["analysis"] = analyze_command(bag, options=options, plots_dir=plots_dir)
-        except (AnalysisError, ValueError) as exc:
-            result["analysis_error"] = str(exc)
+        except (AnalysisError, ValueError, CliError) as exc:
+            result["analysis_error"] = harmonic_shortfall(exc, protocols) or one_line(str(exc))
     return result
 
 
@@ -227,7 +294,9 @@ def _handle(args: argparse.Namespace) -> int:
     )
     emit(result, args.json, experiment_text)
     if not result["success"]:
-        print(f"maglev experiment: {result['message']}", file=sys.stderr)
+        goal = next((g for g in result["goals"] if not g["success"]), None)
+        why = one_line(result["message"]) or (f"the goal ended {goal['outcome']}" if goal else "no goal ran")
+        print(f"maglev experiment: {why}", file=sys.stderr)
         return 1
     return 0
 
@@ -253,7 +322,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         help="protocol parameter (JSON value or text), e.g. freq_hz=12.2",
     )
     p.add_argument("--params-json", metavar="JSON", help="protocol parameters as one JSON object")
-    p.add_argument("--bag", type=Path, required=True, help="bag directory to create (must not exist)")
+    p.add_argument("--bag", type=new_directory, required=True, help="bag directory to create (must not exist)")
     p.add_argument("--model", default="ball_inoue", help="plant model (in-process rig)")
     p.add_argument("--params", default=None, help="parameter set name or YAML file (in-process rig)")
     p.add_argument(
@@ -263,25 +332,30 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         help="plant parameter override (e.g. command_min_a=-10) or law setting (pd.kp=1400)",
     )
     p.add_argument("--controller", default="pd", help="control law (in-process rig)")
-    p.add_argument("--rate", type=float, default=1000.0, help="sample rate, Hz (in-process rig)")
+    p.add_argument("--rate", type=real("Hz", gt=0), default=1000.0,
+                   help="sample rate, Hz (in-process rig; default 1000)")
     p.add_argument(
         "--attach",
         choices=("auto", "never", "always"),
         default="auto",
         help="use a running plant: auto (if one is found), never, always (fail without one)",
     )
-    p.add_argument("--timeout", type=float, default=None, help="cancel the goal after this wall time, s")
-    p.add_argument("--plots", type=Path, metavar="DIR", help="write the analysis figures here")
+    p.add_argument("--timeout", type=real("s", gt=0), default=None,
+                   help="cancel the goal after this wall time, s")
+    p.add_argument("--plots", type=output_directory, metavar="DIR", help="write the analysis figures here")
     p.add_argument("--no-analysis", action="store_true", help="skip the bag analysis")
     p.add_argument(
         "--jump-ratio",
-        type=float,
+        type=real("", gt=1),
         default=SweepOptions.jump_ratio,
-        help="adjacent-step amplitude ratio that counts as a jump",
+        help=f"adjacent-step amplitude ratio (> 1) that counts as a jump (default {SweepOptions.jump_ratio:g})",
     )
     p.add_argument("--progress", action="store_true", help="progress bar even when stderr is not a terminal")
     p.add_argument("--json", action="store_true", help="print JSON for scripts")
     p.set_defaults(handler=_handle)
 
 
-__all__ = ["add_parser", "derived_parameter_set", "experiment_command", "parse_params", "split_settings"]
+__all__ = [
+    "ExperimentProgress", "add_parser", "check_rig", "derived_parameter_set", "describe_protocol",
+    "experiment_command", "harmonic_shortfall", "parse_params", "run_summary", "split_settings",
+]

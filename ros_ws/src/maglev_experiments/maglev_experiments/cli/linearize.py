@@ -3,34 +3,37 @@
 from __future__ import annotations
 
 import argparse
+import math
 from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
 from maglev_control import check_nominal_stability, get_law
-from maglev_experiments.cli.common import emit, parse_assignments
-from maglev_plant.models import load_model
-
-
-def split_settings(assignments: Mapping[str, float]) -> tuple[dict[str, float], dict[str, dict[str, float]]]:
-    """``{"mass_kg": .., "pd.kp": ..}`` -> model overrides, and settings per law."""
-    model: dict[str, float] = {}
-    laws: dict[str, dict[str, float]] = {}
-    for name, value in assignments.items():
-        law, dot, setting = name.partition(".")
-        if dot:
-            laws.setdefault(law, {})[setting] = value
-        else:
-            model[name] = value
-    return model, laws
+from maglev_experiments.cli.common import (
+    CliError,
+    check_law_settings,
+    emit,
+    load_plant,
+    parse_assignments,
+    real,
+    split_law_settings,
+)
 
 
 def linearize(model_name: str, params: str | None, assignments: Mapping[str, float],
               controller: str | None, rate_hz: float) -> dict[str, Any]:
     """The JSON result of ``maglev linearize`` (SI units; poles as [re, im] in rad/s)."""
-    model_overrides, law_settings = split_settings(assignments)
-    model = load_model(model_name, params, model_overrides)
+    if not (math.isfinite(rate_hz) and rate_hz > 0):
+        raise CliError(f"--rate: must be a finite sample rate > 0 Hz, not {rate_hz!r}")
+    model_overrides, law_settings = split_law_settings(assignments)
+    for law_name in law_settings:
+        if law_name != controller:
+            given = f"--controller is {controller!r}" if controller else "no --controller is given"
+            setting = next(iter(law_settings[law_name]))
+            raise CliError(f"--set {law_name}.{setting}: a setting of law {law_name!r}, but {given}")
+    model = load_plant(model_name, params, model_overrides, model_option="MODEL")
+    check_law_settings(model, controller, law_settings)
     lin = model.linearize()
     out: dict[str, Any] = {
         "model": model_name,
@@ -90,11 +93,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         description="Prints A, B, C, D (SI: states gap m, velocity m/s, current A; input A or V) and the "
         "open-loop poles; with --controller also the closed-loop poles of the law's continuous form and "
         "of its sampled form at --rate.")
-    p.add_argument("model", help="plant model: ball_inoue | ball_hata")
+    p.add_argument("model", metavar="MODEL", help="plant model: ball_inoue | ball_hata | plate_hasegawa")
     p.add_argument("--params", default=None, help="parameter set name or YAML file (default: the model's)")
     p.add_argument("--set", action="append", metavar="NAME=VALUE",
                    help="override a model parameter (e.g. alpha_s=0.0125) or a law setting (e.g. pd.kp=1400)")
     p.add_argument("--controller", default=None, help="close the loop with this law (pd, lqr, ...)")
-    p.add_argument("--rate", type=float, default=1000.0, help="sample rate of the sampled form, Hz")
+    p.add_argument("--rate", type=real("Hz", gt=0), default=1000.0,
+                   help="sample rate of the sampled form, Hz (default 1000)")
     p.add_argument("--json", action="store_true", help="print JSON for scripts")
     p.set_defaults(handler=_handle)

@@ -23,19 +23,22 @@ from typing import Any
 
 import numpy as np
 
-from maglev_experiments.cli.common import CliError, emit
+from maglev_experiments.cli.common import CliError, count, emit, input_file, output_directory, output_file
 
 
 def mu_bounds_file(npz: Path, blocks: str) -> dict[str, Any]:
     """Bounds of the matrices in ``npz`` for the block ``blocks`` spec (JSON-able)."""
     from maglev_control.robust import BlockStructure, mu_bounds
+    from maglev_control.robust.errors import BlockStructureError, DimensionError
 
     try:
         data = np.load(npz, allow_pickle=False)
     except FileNotFoundError:
         raise CliError(f"--npz {npz}: no such file") from None
-    except (OSError, ValueError, zipfile.BadZipFile) as exc:
-        raise CliError(f"--npz {npz}: not a readable .npz file ({exc})") from None
+    except OSError as exc:
+        raise CliError(f"--npz {npz}: not readable ({exc.strerror or exc})") from None
+    except (ValueError, zipfile.BadZipFile):  # (numpy's message speaks of pickles: not what a user gave)
+        raise CliError(f"--npz {npz}: not an .npz archive of numeric arrays") from None
     with data:
         if "M" not in data.files:
             raise CliError(f"--npz {npz}: has no array 'M' (found {sorted(data.files)})")
@@ -43,8 +46,18 @@ def mu_bounds_file(npz: Path, blocks: str) -> dict[str, Any]:
         freq = np.asarray(data["freq_rad_s"], dtype=float) if "freq_rad_s" in data.files else None
     if m.ndim == 3 and freq is None:
         raise CliError(f"--npz {npz}: a stack of {m.shape[0]} matrices needs 'freq_rad_s'")
-    structure = BlockStructure.from_spec(blocks)
-    b = mu_bounds(m, structure, freq_rad_s=freq)
+    try:
+        structure = BlockStructure.from_spec(blocks)
+    except BlockStructureError as exc:
+        raise CliError(f"--blocks {blocks!r}: {exc}") from None
+    if not np.all(np.isfinite(m)):
+        raise CliError(f"--npz {npz}: M has non-finite entries (nan or inf)")
+    if freq is not None and not np.all(np.isfinite(freq)):
+        raise CliError(f"--npz {npz}: freq_rad_s has non-finite entries (nan or inf)")
+    try:
+        b = mu_bounds(m, structure, freq_rad_s=freq)
+    except (BlockStructureError, DimensionError) as exc:  # M does not fit the structure
+        raise CliError(f"--npz {npz}: {exc}") from None
     out: dict[str, Any] = {
         "blocks": structure.spec,
         "upper": b.upper,
@@ -65,6 +78,11 @@ def mu_design(
     """Run a synthesis method on a named problem and write the controller file."""
     from maglev_control.robust import design_controller_file
 
+    if out.is_dir():
+        raise CliError(f"--out {out}: is a directory, not a controller file")
+    if not out.absolute().parent.is_dir():
+        raise CliError(f"--out {out}: no directory {out.absolute().parent}")
+
     res = design_controller_file(
         problem, method, out, fit_order=order, reduce_to=reduce_to, max_iter=max_iter
     )
@@ -76,10 +94,14 @@ def mu_design(
 def mu_analyze(controller: Path, problem: str, mu: str, plots: Path | None) -> dict[str, Any]:
     """Robust stability / performance of a controller file on a named problem."""
     from maglev_control.robust import analyze, get_problem, load_controller_file
+    from maglev_control.robust.errors import ControllerFileError
     from maglev_control.robust.plots import plot_bounds
 
     prob = get_problem(problem)
-    cf = load_controller_file(controller)
+    try:
+        cf = load_controller_file(controller)
+    except ControllerFileError as exc:
+        raise CliError(f"--controller: {exc}") from None
     k = cf.controller()
     if k.ninputs != prob.nmeas or k.noutputs != prob.ncon:
         raise CliError(
@@ -181,7 +203,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     sub = p.add_subparsers(dest="mu_command", metavar="SUBCOMMAND", required=True)
 
     b = sub.add_parser("bounds", help="upper and lower mu bounds of matrices in an .npz file")
-    b.add_argument("--npz", required=True, help="file with M (and freq_rad_s for a stack)")
+    b.add_argument("--npz", required=True, type=input_file, help="file with M (and freq_rad_s for a stack)")
     b.add_argument(
         "--blocks", required=True, help="block spec in order, e.g. 'r1 r1 r1 c1 c1' or 'r2 c1 f2x2'"
     )
@@ -191,22 +213,25 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     d = sub.add_parser("design", help="mu-synthesis on a named problem; writes a controller file")
     d.add_argument("problem", choices=_problems())
     d.add_argument("--method", choices=_methods(), default="dk")
-    d.add_argument("--order", type=int, default=None, help="D-scale fit order (default: automatic)")
-    d.add_argument("--reduce", type=int, default=None, help="balanced-truncate the controller to this order")
-    d.add_argument("--max-iter", type=int, default=None, help="bound on the synthesis iterations")
-    d.add_argument("--out", required=True, help="controller file to write (.npz)")
+    d.add_argument("--order", type=count(0, what="D-scale fit order"), default=None,
+                   help="D-scale fit order (default: automatic)")
+    d.add_argument("--reduce", type=count(1, what="controller order"), default=None,
+                   help="balanced-truncate the controller to this order")
+    d.add_argument("--max-iter", type=count(1, what="iterations"), default=None,
+                   help="bound on the synthesis iterations")
+    d.add_argument("--out", required=True, type=output_file, help="controller file to write (.npz)")
     d.add_argument("--json", action="store_true")
     d.set_defaults(handler=_handle_design)
 
     a = sub.add_parser("analyze", help="robust stability / performance of a controller file")
     a.add_argument("problem", choices=_problems())
-    a.add_argument("--controller", required=True, help="controller file (.npz)")
+    a.add_argument("--controller", required=True, type=input_file, help="controller file (.npz)")
     a.add_argument(
         "--mu",
         choices=("mixed", "complex"),
         default="mixed",
         help="treat real parameters as real (mixed, default) or complex",
     )
-    a.add_argument("--plots", default=None, help="directory for the mu plots (PNG)")
+    a.add_argument("--plots", type=output_directory, default=None, help="directory for the mu plots (PNG)")
     a.add_argument("--json", action="store_true")
     a.set_defaults(handler=_handle_analyze)

@@ -4,12 +4,24 @@ the linear stability limit). The handlers are typed functions returning JSON-abl
 from __future__ import annotations
 
 import argparse
+import math
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from maglev_experiments.cli.common import CliError, emit, parse_assignments
-from maglev_experiments.cli.linearize import split_settings
+from maglev_experiments.cli import common
+from maglev_experiments.cli.common import (
+    CliError,
+    check_law_settings,
+    count,
+    emit,
+    load_plant,
+    output_directory,
+    parse_assignments,
+    power_of_two,
+    real,
+    split_law_settings,
+)
 from maglev_experiments.orbits import (
     DiagramOptions,
     LoopSpec,
@@ -18,6 +30,7 @@ from maglev_experiments.orbits import (
     response_curve,
     stability_limit,
 )
+from maglev_experiments.orbits.errors import UnknownNameError
 from maglev_experiments.orbits.output import (
     curve_to_csv,
     diagram_to_csv,
@@ -28,15 +41,9 @@ from maglev_experiments.orbits.output import (
 )
 
 
-def parse_range(text: str, option: str) -> tuple[float, float]:
-    """``"8:16"`` -> (8.0, 16.0); the error names the option."""
-    lo, sep, hi = text.partition(":")
-    try:
-        if not sep:
-            raise ValueError
-        return float(lo), float(hi)
-    except ValueError:
-        raise CliError(f"{option} {text!r}: expected FROM:TO (numbers)") from None
+def parse_range(text: str, option: str, unit: str = "Hz", *, positive: bool = True) -> tuple[float, float]:
+    """``"8:16"`` -> (8.0, 16.0): finite, FROM < TO, FROM > 0 when ``positive``; the error names the option."""
+    return common.parse_range(text, option, unit, positive=positive)
 
 
 def loop_spec(
@@ -48,14 +55,20 @@ def loop_spec(
     form: str,
     rate_hz: float,
 ) -> LoopSpec:
-    """The :class:`LoopSpec` of the common options (``--set law.name=v`` goes to the law's settings)."""
-    overrides, laws = split_settings(assignments)
+    """The :class:`LoopSpec` of the common options (``--set law.name=v`` goes to the law's settings).
+
+    The model, parameter set, law and every setting are checked here, so a bad one is named by
+    its option before any orbit is computed.
+    """
+    overrides, laws = split_law_settings(assignments)
     unknown = sorted(set(laws) - {controller})
     if unknown:
         raise CliError(
             f"--set {unknown[0]}.*: settings for law {unknown[0]!r}, but --controller is {controller!r}"
         )
-    return LoopSpec(
+    if not (math.isfinite(rate_hz) and rate_hz > 0):
+        raise CliError(f"--rate: must be a finite sample rate > 0 Hz, not {rate_hz!r}")
+    spec = LoopSpec(
         model,
         params,
         controller,
@@ -65,6 +78,9 @@ def loop_spec(
         form,  # type: ignore[arg-type]
         1.0 / rate_hz,
     )
+    plant = load_plant(model, params, spec.overrides, model_option="MODEL")
+    check_law_settings(plant, controller, {controller: spec.settings} if spec.settings else {})
+    return spec
 
 
 def response_curve_command(
@@ -120,7 +136,10 @@ def stability_limit_command(
     from maglev_experiments.orbits.maglev import ALIASES
 
     name = ALIASES.get(name, name)
-    current = system.value(name)
+    try:
+        current = system.value(name)
+    except UnknownNameError as exc:
+        raise CliError(f"--param {param}: {exc}") from None
     lo, hi = value_range if value_range is not None else (0.2 * current, 3.0 * current)
     out = stability_limit(system, name, lo, hi, n_scan).to_dict()
     out["current_value"] = current
@@ -128,7 +147,7 @@ def stability_limit_command(
 
 
 def _common(p: argparse.ArgumentParser) -> None:
-    p.add_argument("model", help="plant model: ball_inoue | ball_hata")
+    p.add_argument("model", metavar="MODEL", help="plant model: ball_inoue | ball_hata")
     p.add_argument("--params", default=None, help="parameter set name or YAML file (default: the model's)")
     p.add_argument("--controller", default="pd", help="control law (default pd)")
     p.add_argument(
@@ -137,14 +156,15 @@ def _common(p: argparse.ArgumentParser) -> None:
         metavar="NAME=VALUE",
         help="model parameter (e.g. current_lag_s=0.008) or law setting (e.g. pd.kp=1400), SI",
     )
-    p.add_argument("--f0", type=float, default=0.98, help="forcing amplitude f0, N (default 0.98)")
+    p.add_argument("--f0", type=real("N", ge=0), default=0.98, help="forcing amplitude f0, N (default 0.98)")
     p.add_argument(
         "--form",
         choices=("continuous", "sampled"),
         default="continuous",
         help="controller form: continuous (analysis) or the node's discrete law with a held command",
     )
-    p.add_argument("--rate", type=float, default=1000.0, help="controller sample rate, Hz (sampled form)")
+    p.add_argument("--rate", type=real("Hz", gt=0), default=1000.0,
+                   help="controller sample rate, Hz (sampled form; default 1000)")
     p.add_argument("--json", action="store_true", help="print JSON for scripts")
 
 
@@ -198,9 +218,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     _common(rc)
     rc.add_argument("--freq", required=True, metavar="FROM:TO", help="frequency range, Hz")
     rc.add_argument(
-        "--period", type=int, default=1, help="follow period doublings up to this period (1, 2, 4, ...)"
+        "--period", type=power_of_two, default=1,
+        help="follow period doublings up to this period (1, 2, 4, ... forcing periods)"
     )
-    rc.add_argument("--plots", type=Path, default=None, metavar="DIR", help="write PNG/CSV/JSON here")
+    rc.add_argument("--plots", type=output_directory, default=None, metavar="DIR", help="write PNG/CSV/JSON here")
     rc.set_defaults(
         handler=lambda a: _emit(
             response_curve_command(_spec(a), parse_range(a.freq, "--freq"), a.period, a.plots),
@@ -212,11 +233,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     dg = sub.add_parser("diagram", help="brute-force bifurcation diagram by direct integration")
     _common(dg)
     dg.add_argument("--freq", required=True, metavar="FROM:TO", help="frequency range, Hz")
-    dg.add_argument("--step", type=float, default=0.05, help="frequency step, Hz (default 0.05)")
+    dg.add_argument("--step", type=real("Hz", gt=0), default=0.05, help="frequency step, Hz (default 0.05)")
     dg.add_argument("--direction", choices=("up", "down"), default="down", help="sweep direction")
-    dg.add_argument("--transient", type=int, default=200, help="periods discarded per frequency")
-    dg.add_argument("--record", type=int, default=32, help="periods recorded per frequency")
-    dg.add_argument("--plots", type=Path, default=None, metavar="DIR", help="write PNG/CSV here")
+    dg.add_argument("--transient", type=count(0, what="forcing periods"), default=200,
+                    help="periods discarded per frequency (default 200)")
+    dg.add_argument("--record", type=count(1, what="forcing periods"), default=32,
+                    help="periods recorded per frequency (default 32)")
+    dg.add_argument("--plots", type=output_directory, default=None, metavar="DIR", help="write PNG/CSV here")
     dg.set_defaults(
         handler=lambda a: _emit(
             diagram_command(
@@ -233,11 +256,15 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     sl.add_argument(
         "--range", default=None, metavar="LO:HI", help="scan interval (default 0.2x .. 3x the value)"
     )
-    sl.add_argument("--scan", type=int, default=41, help="scan points before refinement")
+    sl.add_argument("--scan", type=count(2, what="points"), default=41,
+                    help="scan points before refinement (default 41)")
     sl.set_defaults(
         handler=lambda a: _emit(
             stability_limit_command(
-                _spec(a), a.param, parse_range(a.range, "--range") if a.range else None, a.scan
+                _spec(a),
+                a.param,
+                parse_range(a.range, "--range", "SI units", positive=False) if a.range else None,
+                a.scan,
             ),
             a.json,
             _text_limit,

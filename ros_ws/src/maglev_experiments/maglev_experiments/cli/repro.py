@@ -8,7 +8,8 @@ import inspect
 from pathlib import Path
 from typing import Any
 
-from maglev_experiments.cli.common import CliError, emit
+from maglev_experiments.cli.common import CliError, count, emit, output_directory
+from maglev_experiments.cli.trials import scheduler_name
 from maglev_experiments.repro import PAPERS
 
 
@@ -38,12 +39,8 @@ def repro(paper: str, out_dir: Path, **options: Any) -> dict[str, Any]:
 def _handle(args: argparse.Namespace) -> int:
     options: dict[str, Any] = {"flights": False} if args.no_flights else {}
     if args.trials is not None:
-        if args.trials < 1:
-            raise CliError(f"--trials: must be >= 1, not {args.trials}")
         options["trials"] = args.trials
     if args.workers is not None:
-        if args.workers < 1:
-            raise CliError(f"--workers: must be >= 1, not {args.workers}")
         options["workers"] = args.workers
     if args.scheduler is not None:
         options["scheduler"] = args.scheduler
@@ -58,15 +55,15 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                               "with this toolkit and writes a Markdown report with PNG figures that puts the "
                               "paper's numbers next to ours.")
     p.add_argument("paper", choices=sorted(PAPERS), help="which paper")
-    p.add_argument("--out", default="out/repro", help="output directory (default out/repro)")
+    p.add_argument("--out", type=output_directory, default="out/repro", help="output directory (default out/repro)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--no-flights", action="store_true",
                    help="hata1998: design and analysis only, without the plant-node flights (which take about 4 min)")
-    p.add_argument("--trials", type=int, metavar="N",
+    p.add_argument("--trials", type=count(1, what="trials"), metavar="N",
                    help="hasegawa2006: randomised impulse trials per case (count; default 20)")
-    p.add_argument("--scheduler", metavar="ADDRESS",
+    p.add_argument("--scheduler", type=scheduler_name, metavar="ADDRESS",
                    help="hasegawa2006: where the trials run: 'local' (process pool, default), 'serial', "
                    "or a Dask scheduler address such as tcp://host:8786")
-    p.add_argument("--workers", type=int, metavar="N",
+    p.add_argument("--workers", type=count(1, what="processes"), metavar="N",
                    help="hasegawa2006: processes of the local pool (count; default: CPUs)")
     p.set_defaults(handler=_handle)

@@ -7,14 +7,42 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from maglev_experiments.cli.common import CliError, emit, parse_assignments
-from maglev_experiments.trials import ImpulseSpec, Randomisation, SchedulerError, TrialSpec, TrialSpecError, run_trials
+from maglev_experiments.cli.common import (
+    CliError,
+    check_law_settings,
+    count,
+    emit,
+    input_file,
+    load_plant,
+    output_file,
+    parse_assignments,
+    real,
+)
+from maglev_experiments.trials import (
+    ImpulseSpec,
+    Randomisation,
+    SchedulerError,
+    TrialSpec,
+    TrialSpecError,
+    get_scheduler,
+    run_trials,
+)
 
 # TrialSpec fields whose option is not ``--`` + the field name with dashes.
 _OPTION = {"impulse": "--impulse", "parameter_set": "--params", "overrides": "--set", "law_settings": "--law-set",
            "design_overrides": "--design-set", "success_criterion": "--success",
            "sensor_noise_std_m": "--noise-m", "initial_gap_offset_m": "--offset-m",
            "impulse_jitter_samples": "--jitter"}
+
+
+def scheduler_name(text: str) -> str:
+    """An argparse type: a registered scheduler (``local``, ``serial``) or a Dask address (``host:port``)."""
+    if ":" not in text:
+        try:
+            get_scheduler(text)  # (a named scheduler is built cheaply; nothing connects or starts)
+        except SchedulerError as exc:
+            raise argparse.ArgumentTypeError(str(exc).removeprefix("scheduler: ")) from None
+    return text
 
 
 def option_of(field: str) -> str:
@@ -76,14 +104,9 @@ def _text(r: Mapping[str, Any]) -> str:
 
 
 def _handle(args: argparse.Namespace) -> int:
-    if args.n < 1:
-        raise CliError(f"--n: must be >= 1, not {args.n}")
-    if args.workers is not None and args.workers < 1:
-        raise CliError(f"--workers: must be >= 1, not {args.workers}")
-    if args.seed < 0:
-        raise CliError(f"--seed: must be >= 0, not {args.seed}")
     if args.resistance_drift and not args.resistance_field:
         raise CliError("--resistance-field: needed with --resistance-drift (the model's coil-resistance parameter)")
+    check_trial_inputs(args)
     try:
         result = _run(args)
     except TrialSpecError as exc:
@@ -95,11 +118,23 @@ def _handle(args: argparse.Namespace) -> int:
     return 0
 
 
+def check_trial_inputs(args: argparse.Namespace) -> None:
+    """The model, parameter set, law and its settings, checked here (a worker process must never be
+    the first to find them bad: its error would come back as a broken pool, not as this message)."""
+    plant = load_plant(args.model, args.params, parse_assignments(args.set))
+    designed_on = parse_assignments(args.design_set, option="--design-set") if args.design_set else None
+    if designed_on is not None:
+        load_plant(args.model, args.params, designed_on, set_option="--design-set")
+    check_law_settings(plant, args.law, {args.law: parse_assignments(args.law_set, option="--law-set")},
+                       controller_option="--law", set_option="--law-set")
+
+
 def _run(args: argparse.Namespace) -> dict[str, Any]:
     return trials_run(
         model=args.model, params=args.params, overrides=parse_assignments(args.set),
         law=args.law, law_settings=parse_assignments(args.law_set, option="--law-set"),
-        controller_file=args.controller_file, impulse=args.impulse, pulse_s=args.pulse_s, at_s=args.at_s,
+        controller_file=None if args.controller_file is None else str(args.controller_file),
+        impulse=args.impulse, pulse_s=args.pulse_s, at_s=args.at_s,
         target=args.target, band_m=args.band_m, hold_s=args.hold_s, duration_s=args.duration_s,
         rate_hz=args.rate_hz, n=args.n, noise_m=args.noise_m, offset_m=args.offset_m, jitter=args.jitter,
         resistance_drift=args.resistance_drift, resistance_field=args.resistance_field, seed=args.seed,
@@ -131,36 +166,39 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     r.add_argument("--law", required=True, help="registered control law (pd, lqr, hinf, mu, ...)")
     r.add_argument("--law-set", action="append", metavar="K=V",
                    help="law setting (repeatable; units as `maglev controller laws` lists them)")
-    r.add_argument("--controller-file", help="controller file for the file laws (hinf, mu)")
-    r.add_argument("--impulse", type=float, required=True, metavar="V_S",
+    r.add_argument("--controller-file", type=input_file, help="controller file for the file laws (hinf, mu)")
+    r.add_argument("--impulse", type=real("V s, A s or N s"), required=True, metavar="V_S",
                    help="pulse area on every actuator input, in the command's unit times s (V s or A s); "
                    "with --target voice_coil a force impulse in N s")
-    r.add_argument("--pulse-s", type=float, default=0.002, metavar="S", help="pulse length, s (default 0.002)")
-    r.add_argument("--at-s", type=float, default=0.1, metavar="S", help="pulse start, s (default 0.1)")
+    r.add_argument("--pulse-s", type=real("s", gt=0), default=0.002, metavar="S",
+                   help="pulse length, s (default 0.002)")
+    r.add_argument("--at-s", type=real("s", ge=0), default=0.1, metavar="S", help="pulse start, s (default 0.1)")
     r.add_argument("--target", choices=("actuators", "voice_coil"), default="actuators",
                    help="where the pulse acts (default actuators)")
-    r.add_argument("--band-m", type=float, required=True, metavar="M",
+    r.add_argument("--band-m", type=real("m", gt=0), required=True, metavar="M",
                    help="settling band half-width around every set-point gap, m")
     r.add_argument("--success", choices=("setpoint", "steady"), default="setpoint",
                    help="success = inside the band around the set point for good (default), or steady "
                    "levitation wherever it hangs (inside the band around its own final gaps)")
-    r.add_argument("--hold-s", type=float, default=0.2, metavar="S",
+    r.add_argument("--hold-s", type=real("s", gt=0), default=0.2, metavar="S",
                    help="required final stay inside the band, s (default 0.2)")
-    r.add_argument("--duration-s", type=float, required=True, metavar="S", help="plant time per trial, s")
-    r.add_argument("--rate-hz", type=float, required=True, metavar="HZ", help="loop sample rate, Hz")
-    r.add_argument("--n", type=int, required=True, metavar="N", help="number of trials (count)")
-    r.add_argument("--noise-m", type=float, default=0.0, metavar="M", help="gap sensor noise std, m (default 0)")
-    r.add_argument("--offset-m", type=float, default=0.0, metavar="M",
+    r.add_argument("--duration-s", type=real("s", gt=0), required=True, metavar="S", help="plant time per trial, s")
+    r.add_argument("--rate-hz", type=real("Hz", gt=0), required=True, metavar="HZ", help="loop sample rate, Hz")
+    r.add_argument("--n", type=count(1, what="trials"), required=True, metavar="N", help="number of trials (count)")
+    r.add_argument("--noise-m", type=real("m", ge=0), default=0.0, metavar="M",
+                   help="gap sensor noise std, m (default 0)")
+    r.add_argument("--offset-m", type=real("m", ge=0), default=0.0, metavar="M",
                    help="half-width of the uniform initial gap offsets, m (default 0)")
     r.add_argument("--jitter", action="store_true", help="delay the pulse by U[0, 1) sample periods")
-    r.add_argument("--resistance-drift", type=float, default=0.0, metavar="F",
+    r.add_argument("--resistance-drift", type=real("", ge=0, le=0.05), default=0.0, metavar="F",
                    help="half-width of the uniform relative coil-resistance drift, fraction <= 0.05 (default 0)")
     r.add_argument("--resistance-field", metavar="NAME",
                    help="model parameter holding the coil resistance, ohm (e.g. resistance_ohm)")
-    r.add_argument("--seed", type=int, default=0, metavar="N", help="campaign seed, >= 0 (default 0)")
-    r.add_argument("--scheduler", default="local", metavar="local|serial|ADDRESS",
+    r.add_argument("--seed", type=count(0, what="seed"), default=0, metavar="N", help="campaign seed, >= 0 (default 0)")
+    r.add_argument("--scheduler", type=scheduler_name, default="local", metavar="local|serial|ADDRESS",
                    help="'local' process pool (default), 'serial', or a Dask address (tcp://host:8786)")
-    r.add_argument("--workers", type=int, metavar="N", help="processes of the local pool (count; default CPUs)")
-    r.add_argument("--csv", metavar="FILE", help="write one row per trial to FILE")
+    r.add_argument("--workers", type=count(1, what="processes"), metavar="N",
+                   help="processes of the local pool (count; default CPUs)")
+    r.add_argument("--csv", type=output_file, metavar="FILE", help="write one row per trial to FILE")
     r.add_argument("--json", action="store_true", help="print the result as JSON (and no progress bar)")
     r.set_defaults(handler=_handle)

@@ -136,6 +136,36 @@ class HarmonicProtocol(Protocol):
     def total_duration_s(self) -> float:
         return self._end_s
 
+    @property
+    def whole_periods(self) -> int:
+        """Whole forcing periods from ``start_s`` to the end (``n_periods`` when that is given)."""
+        return math.floor((self._end_s - self.start_s) * self.freq_hz + 1e-9)
+
+    @property
+    def measured_periods(self) -> int:
+        """Whole periods of the analysed dwell: the second half of :attr:`whole_periods` (the first
+        half lets the response settle), as the experiment records it in the bag."""
+        return self.whole_periods // 2
+
+    def analysis_shortfall(self, min_periods: int) -> str | None:
+        """Why this run is too short for an analysis that needs ``min_periods`` whole periods in its
+        measured dwell, said in this protocol's fields; ``None`` when it is long enough.
+
+        The sampled dwell ends one sample before its last period does, so it holds one period
+        fewer than :attr:`measured_periods`: the analysis needs ``measured_periods > min_periods``.
+        """
+        measured = self.measured_periods
+        if measured > min_periods:
+            return None
+        need = 2 * (min_periods + 1)
+        if self.n_periods is not None:
+            given, longer = f"n_periods={self.n_periods}", f"n_periods >= {need}"
+        else:
+            given = f"duration_s={self.duration_s:g} ({self.whole_periods} whole periods at {self.freq_hz:g} Hz)"
+            longer = f"duration_s >= {self.start_s + need / self.freq_hz:g}"
+        return (f"harmonic {given}: the analysis measures the second half of the periods ({measured}) "
+                f"and needs more than {min_periods} there; give {longer}")
+
     def force_n(self, time_s: float) -> float:
         """The continuous force at ``time_s``, N (for reference and plots; the loop uses ``excitation``)."""
         if self.start_s <= time_s < self._end_s:
