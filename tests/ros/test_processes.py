@@ -10,10 +10,12 @@ import time
 
 import pytest
 from maglev_interfaces.msg import ControllerStatus
+from node_processes import stacks_of
 
 from maglev_experiments.cli.graph import executable
 from maglev_experiments.param_client import ParamClient
 from maglev_plant.plant_node import DATA_QOS
+from maglev_plant.process import STOP_DEADLINE_S
 from maglev_plant.ros_spin import make_executor, spin_until
 
 
@@ -28,7 +30,18 @@ def _stop_rig(procs: list[subprocess.Popen]) -> None:
     for p in procs:
         if p.poll() is None:
             p.send_signal(signal.SIGINT)
-    codes = [p.wait(timeout=10) for p in procs]
+    try:
+        codes = []
+        for p in procs:
+            try:
+                codes.append(p.wait(timeout=5 * STOP_DEADLINE_S))
+            except subprocess.TimeoutExpired:
+                raise AssertionError(f"pid {p.pid} ignored SIGINT; it was doing:\n{stacks_of(p.pid)}") from None
+    finally:
+        for p in procs:  # never leave one behind, whatever happened
+            if p.poll() is None:
+                p.kill()
+                p.wait()
     assert codes == [0, 0], "nodes must stop cleanly on SIGINT"
 
 
@@ -95,12 +108,26 @@ def test_cli_controller_set_reports_rejection(rig) -> None:
     assert time.monotonic() < deadline
 
 
-def test_second_rig_on_the_domain_is_refused(realtime_rig, ros_context) -> None:
+@pytest.mark.parametrize("processes", ["one", "separate"])
+def test_second_rig_on_the_domain_is_refused(realtime_rig, ros_context, processes) -> None:
+    # Refused by the probe (the first rig's claim heard at once) or, if this loaded machine
+    # discovers the first rig later than the probe listens, by the new plant itself: same words,
+    # exit status 3, and the first rig goes on. (60 s: a bound for a hang, not a timing.)
     assert _statuses(ros_context, 5), "the first rig did not come up"
-    cli = [sys.executable, "-m", "maglev_experiments.cli.main", "up", "--duration", "0.5"]
+    cli = [sys.executable, "-m", "maglev_experiments.cli.main", "up", "--duration", "0.5", "--processes", processes]
     second = subprocess.run(cli, env=dict(os.environ), capture_output=True, text=True, timeout=60)
-    assert second.returncode != 0
-    assert "already runs on ROS_DOMAIN_ID" in second.stderr
+    assert second.returncode == 3, second.stderr
+    assert "already runs on ROS_DOMAIN_ID" in second.stderr or "already holds this rig" in second.stderr
+    assert all(p.poll() is None for p in realtime_rig), "the first rig keeps running"
+
+
+def test_plant_refuses_a_rig_held_by_another(realtime_rig, ros_context, tmp_path) -> None:
+    # Without the probe: a second plant process hears the first's claim and stops (exit 3).
+    assert _statuses(ros_context, 5), "the first rig did not come up"
+    second = subprocess.run([executable("maglev_plant", "plant"), "--ros-args", "-p", "duration_s:=600.0"],
+                            capture_output=True, text=True, timeout=60)
+    assert second.returncode == 3
+    assert "another plant already holds this rig" in second.stderr
 
 
 def test_a_rig_starts_after_the_previous_one_stopped(realtime_rig, ros_context) -> None:

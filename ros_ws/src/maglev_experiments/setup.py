@@ -21,8 +21,8 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "experiment = maglev_experiments.experiment_node:main",
-            "recorder = maglev_experiments.recorder_node:main",
+            "experiment = maglev_plant.entry:experiment",
+            "recorder = maglev_plant.entry:recorder",
             "maglev = maglev_experiments.cli.main:main"
         ]
     },

@@ -21,7 +21,7 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "plant = maglev_plant.plant_node:main"
+            "plant = maglev_plant.entry:plant"
         ]
     },
 )

@@ -11,15 +11,20 @@ validated in the on-set callback (known law, finite, in range, nominal loop stab
 at the node's rate) and applied in the post-set callback, between two samples and
 bumplessly; a rejected change leaves the running law exactly as it was.
 Measurements and commands travel as pre-serialized CDR (see ``maglev_plant.wire``).
+
+Faults it reports (log once, ``controller_status.error``): a plant silent for ``peer_timeout_s``
+after it had been heard, and a second plant claiming the rig (``rig_claim``), during which it
+answers no sample (they would be two plants' samples mixed). A sample index that goes back with
+one plant on the rig is a restarted plant: the law restarts at rest.
 """
 
 from __future__ import annotations
 
 import sys
+import time
 from dataclasses import dataclass
 
 import numpy as np
-import rclpy
 from maglev_interfaces.msg import CoilCommand, CoilCurrent, ControllerStatus, GapMeasurement
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
@@ -33,7 +38,9 @@ from maglev_plant.errors import MaglevPlantError
 from maglev_plant.linear import LinearModel
 from maglev_plant.models import load_model
 from maglev_plant.plant_node import COMMAND_WIRE, CURRENT_WIRE, DATA_QOS, GAP_WIRE
-from maglev_plant.ros_spin import run_nodes
+from maglev_plant.rig_claim import Claim
+from maglev_plant.rig_claim_ros import ClaimWatcher
+from maglev_plant.ros_spin import run_node_process
 from maglev_plant.wire import WireCodec, WireFormatError
 
 MODE_OF = {"current": CoilCommand.MODE_CURRENT, "voltage": CoilCommand.MODE_VOLTAGE}
@@ -132,10 +139,19 @@ class ControllerNode(Node):
         self._last_index = -1
         self._last_command: np.ndarray | None = None
         self._last_out: bytes | None = None
+        self.peer_timeout_s = float(self.declare_parameter(
+            "peer_timeout_s", 3.0,
+            ro(description="A plant silent this long after it was heard is reported (log, status error), s",
+               floating_point_range=[FloatingPointRange(from_value=0.01, to_value=3600.0)])).value)
+        self._last_heard_s: float | None = None
+        self._plant_silent = False
+        self.faults: list[str] = []
         self.pub_command = self.create_publisher(CoilCommand, "coil_command", DATA_QOS)
         self.pub_status = self.create_publisher(ControllerStatus, "controller_status", DATA_QOS)
         self.create_subscription(GapMeasurement, "gap", self._on_gap, DATA_QOS, raw=True)
         self.create_subscription(CoilCurrent, "coil_current", self._on_current, DATA_QOS, raw=True)
+        self.claims = ClaimWatcher(self, self._on_second_plant)
+        self.create_timer(0.25, self._check_plant_silent)
         self.get_logger().info(f"law {initial!r} on {model_name} at {self.rate_hz:g} Hz")
 
     # -- law construction ----------------------------------------------------------------
@@ -207,6 +223,31 @@ class ControllerNode(Node):
         self.log_lines.append(line)
         self.get_logger().info(line)
 
+    # -- faults ----------------------------------------------------------------------------
+    def _fault(self, text: str) -> None:
+        """Log once and publish a status whose error says it (the last sample's header and index)."""
+        self.faults.append(text)
+        self.get_logger().error(text)
+        if self._gap is not None:
+            n = len(self._gap.gap_m)
+            command = [] if self._last_command is None else self._last_command.tolist()
+            self.pub_status.publish(STATUS_WIRE.encode_values(
+                (self._gap.header, self._gap.sample_index, self.runtime_law, [False] * len(command), command,
+                 [0.0] * n, text)))
+
+    def _on_second_plant(self, keeper: Claim, intruder: Claim) -> None:
+        self._fault(f"two plants claim this rig: {keeper.describe()} and {intruder.describe()}; samples are "
+                    "not answered until one is left")
+
+    def _check_plant_silent(self) -> None:
+        if self._last_heard_s is None or self._plant_silent:
+            return
+        silent_s = time.monotonic() - self._last_heard_s
+        if silent_s >= self.peer_timeout_s:
+            self._plant_silent = True
+            self._fault(f"no gap sample from the plant for {silent_s:.1f} s (peer_timeout_s = "
+                        f"{self.peer_timeout_s:g} s) after sample {self._last_index}")
+
     # -- measurements --------------------------------------------------------------------
     def _on_gap(self, data: bytes) -> None:
         try:
@@ -229,11 +270,22 @@ class ControllerNode(Node):
         if gap is None or cur is None or gap.sample_index != cur.sample_index:
             return
         k = gap.sample_index
+        self._last_heard_s = time.monotonic()
+        if self._plant_silent:
+            self._plant_silent = False
+            self.get_logger().info(f"the plant is heard again at sample {k}")
+        if self.claims.conflict:
+            return  # two plants' samples: answering either would mix them (reported by _on_second_plant)
         if k == self._last_index and self._last_out is not None:
             self.pub_command.publish(self._last_out)  # lock-step re-send: answer again, do not step again
             return
         if k < self._last_index:
-            return
+            # One plant on the rig and its index went back: it restarted. Start the law at rest.
+            self.get_logger().warning(f"sample index went back from {self._last_index} to {k}: a restarted "
+                                      "plant; the law starts again at rest")
+            self.runtime = ControllerRuntime(self.active.controller)
+            self.runtime_law = self.active.law
+            self._last_command, self._last_out = None, None
         y = np.array(gap.gap_m + cur.current_a)
         if not np.isfinite(y).all():
             self.get_logger().error(f"sample {k}: non-finite measurement ignored")
@@ -256,14 +308,9 @@ class ControllerNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    """Entry point of ``ros2 run maglev_control controller``."""
-    rclpy.init(args=args)
-    try:
-        node = ControllerNode()
-    except (MaglevControlError, MaglevPlantError, ValueError) as exc:
-        rclpy.try_shutdown()
-        raise SystemExit(f"maglev_controller: {exc}") from None
-    run_nodes([node])
+    """Entry point of ``ros2 run maglev_control controller`` (exit 0 on SIGINT / SIGTERM, 2 on bad input)."""
+    run_node_process("maglev_controller", lambda: [ControllerNode()], args=args,
+                     bad_input=(MaglevControlError, ControllerRejected))
 
 
 if __name__ == "__main__":

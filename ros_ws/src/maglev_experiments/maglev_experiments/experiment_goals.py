@@ -84,7 +84,8 @@ class GoalServer:
                 node, node.plant_node, node.controller_node, node.rig_timeout_s, node.param_clients
             )
             if rig.mode == "lockstep" and not rig.wait_for_force:
-                ok, reason = await set_value(self.node.param_clients[rig.plant_node], "wait_for_force", True)
+                ok, reason = await set_value(self.node.param_clients[rig.plant_node], "wait_for_force", True,
+                                             node=self.node, timeout_s=node.rig_timeout_s)
                 if not ok:
                     raise GraphError(f"{rig.plant_node} refused wait_for_force = true: {reason}")
                 restore_wait = True
@@ -94,8 +95,8 @@ class GoalServer:
             return RunExperiment.Result(success=False, message=str(exc), summary_json="{}")
         active = self.node.arm(protocol, rig, goal_handle)
         outcome, message = await active.outcome
-        if restore_wait:
-            await set_value(self.node.param_clients[rig.plant_node], "wait_for_force", False)
+        if restore_wait:  # bounded: after a fault the plant may be gone
+            await set_value(self.node.param_clients[rig.plant_node], "wait_for_force", False, node=self.node)
         self.node.busy = False
         {"succeeded": goal_handle.succeed, "canceled": goal_handle.canceled}.get(outcome, goal_handle.abort)()
         return RunExperiment.Result(

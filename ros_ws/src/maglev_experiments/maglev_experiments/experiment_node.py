@@ -15,7 +15,9 @@ Per gap sample the node makes exactly two calls on :class:`~.experiment_run.Expe
 ``hold_when_idle``, holds the lock-step plant until a goal starts). Set-point changes go through
 the controller's ``setpoint_gap_m`` parameter, timed so the new set point is first used at its
 scheduled sample: the force of the sample before is held back until the controller has answered
-that sample and accepted the parameter. A CONTACT or DROP on ``plant_events`` aborts the goal.
+that sample and accepted the parameter. A CONTACT, DROP, PEER_TIMEOUT or SECOND_PLANT on
+``plant_events`` aborts the goal, and so does a plant silent for ``peer_timeout_s`` during a goal or
+a second plant claiming the rig (``rig_claim``).
 At a goal's start the node reads the rig from the plant's and controller's parameters
 (:mod:`.rig_info`) and, in lock-step, switches the plant's ``wait_for_force`` on for the run.
 """
@@ -27,7 +29,6 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
-import rclpy
 from maglev_interfaces.action import RunExperiment
 from maglev_interfaces.msg import CoilCommand, ExternalForce, GapMeasurement, PlantEvent
 from rcl_interfaces.msg import ParameterDescriptor
@@ -45,18 +46,28 @@ from maglev_experiments.experiment_run import ExperimentRun, StepReport
 from maglev_experiments.protocols import Protocol, ProtocolError
 from maglev_experiments.rig_info import RigInfo
 from maglev_plant.plant_node import DATA_QOS, FORCE_WIRE, GAP_WIRE
-from maglev_plant.ros_spin import run_nodes
+from maglev_plant.rig_claim import Claim
+from maglev_plant.rig_claim_ros import ClaimWatcher
+from maglev_plant.ros_spin import run_node_process
 
 INFO_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 GAP_QOS = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
-FAULT_KINDS = {PlantEvent.CONTACT: "CONTACT", PlantEvent.DROP: "DROP"}
-EVENT_NAMES = {
+FAULT_KINDS = {
     PlantEvent.CONTACT: "CONTACT",
     PlantEvent.DROP: "DROP",
+    PlantEvent.PEER_TIMEOUT: "PEER_TIMEOUT",
+    PlantEvent.SECOND_PLANT: "SECOND_PLANT",
+}
+EVENT_NAMES = {
+    **FAULT_KINDS,
     PlantEvent.SATURATION: "SATURATION",
     PlantEvent.RECOVERED: "RECOVERED",
     PlantEvent.REJECTED_INPUT: "REJECTED_INPUT",
+    PlantEvent.PEER_RETURNED: "PEER_RETURNED",
+    PlantEvent.BEHIND_SCHEDULE: "BEHIND_SCHEDULE",
 }
+#: How often a running goal checks that the plant is still heard, s.
+WATCH_PERIOD_S = 0.25
 
 
 @dataclass
@@ -102,6 +113,7 @@ class ExperimentNode(Node):
         self.feedback_period_s = d("feedback_period_s", 0.1, "Wall time between action feedback messages, s")
         self.rig_timeout_s = d("rig_timeout_s", 10.0, "Wait this long for the plant/controller services, s")
         self.channel = d("channel", 0, "Gap sensor whose sample drives the analysis (0 = first)")
+        self.peer_timeout_s = d("peer_timeout_s", 3.0, "A running goal aborts when the plant is silent this long, s")
         self.pub_force = self.create_publisher(ExternalForce, "force", DATA_QOS)
         self.pub_info = self.create_publisher(String, "experiment/info", INFO_QOS)
         self.pub_step = self.create_publisher(String, "experiment/sweep_step", INFO_QOS)
@@ -120,6 +132,9 @@ class ExperimentNode(Node):
         self._feedback_timer = None
         self.last_summary: dict[str, Any] | None = None
         self.goals = GoalServer(self)
+        self._last_gap_s = time.monotonic()
+        self.claims = ClaimWatcher(self, self._on_second_plant)
+        self.create_timer(WATCH_PERIOD_S, self._watch_plant)
 
     def _declare(self, name: str, default: Any, description: str) -> Any:
         return self.declare_parameter(name, default, ParameterDescriptor(description=description)).value
@@ -162,6 +177,7 @@ class ExperimentNode(Node):
         returned record's ``outcome`` future completes with ``(outcome, message)``.
         """
         self._active = _Active(protocol, rig, Future(), goal_handle, run)
+        self._last_gap_s = time.monotonic()
         self.busy = True
         if self.feedback_period_s > 0 and goal_handle is not None:
             self._feedback_timer = self.create_timer(self.feedback_period_s, self._publish_feedback)
@@ -191,6 +207,7 @@ class ExperimentNode(Node):
     # -- per sample -------------------------------------------------------------------------------
     def _on_gap(self, data: bytes) -> None:
         gap = GAP_WIRE.decode(data)
+        self._last_gap_s = time.monotonic()
         k = gap.sample_index
         if k <= self._last_index:
             if k == self._last_index and self._held is None and self._last_msg is not None:
@@ -282,6 +299,23 @@ class ExperimentNode(Node):
         if msg.kind in FAULT_KINDS:
             self._finish("aborted", f"plant {name} at sample {msg.sample_index}: {msg.detail}")
 
+    def _on_second_plant(self, keeper: Claim, intruder: Claim) -> None:
+        text = f"two plants claim this rig: {keeper.describe()} and {intruder.describe()}"
+        self.get_logger().error(text)
+        if self._active is not None:
+            self._finish("aborted", f"{text}; the samples may be mixed")
+
+    def _watch_plant(self) -> None:
+        active = self._active
+        if active is None or active.run is None:
+            return
+        silent_s = time.monotonic() - self._last_gap_s
+        if silent_s >= self.peer_timeout_s:
+            text = (f"no gap sample from the plant for {silent_s:.1f} s (peer_timeout_s = {self.peer_timeout_s:g} s) "
+                    f"after sample {self._last_index}: the plant or the controller stopped")
+            self.get_logger().error(text)
+            self._finish("aborted", text)
+
     def request_cancel(self, goal_handle: Any) -> None:
         """Stop the experiment of ``goal_handle`` at the next sample (zero force from then on)."""
         if self._active is not None and self._active.goal_handle is goal_handle:
@@ -353,9 +387,8 @@ class ExperimentNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    """Entry point of ``ros2 run maglev_experiments experiment``."""
-    rclpy.init(args=args)
-    run_nodes([ExperimentNode()])
+    """Entry point of ``ros2 run maglev_experiments experiment`` (exit 0 on SIGINT / SIGTERM)."""
+    run_node_process("maglev_experiment", lambda: [ExperimentNode()], args=args)
 
 
 if __name__ == "__main__":

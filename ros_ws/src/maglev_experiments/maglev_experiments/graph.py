@@ -20,9 +20,12 @@ from rclpy.context import Context
 from rclpy.parameter import Parameter
 
 from maglev_control.controller_node import ControllerNode
+from maglev_plant import process
 from maglev_plant.errors import ParameterError
 from maglev_plant.plant_node import DATA_QOS, GAP_WIRE, PlantNode
 from maglev_plant.ros_spin import make_executor, spin_until
+
+IN_PROCESS_PEER_TIMEOUT_S = 1e9
 
 
 @dataclass(frozen=True)
@@ -62,6 +65,9 @@ class GraphRun:
     """What happened: the measured gaps per sample, switches applied, wall time.
 
     ``gaps_m`` (N, n_channels) every sensor; ``gap_m`` (N,) the first (the ball's only) sensor.
+    ``fault``: why the plant stopped early ('' if it did not: a peer timeout, a second plant);
+    ``stopped``: a SIGINT / SIGTERM ended the run; ``realtime``: the plant's realtime accounting
+    (:class:`maglev_plant.realtime.RealtimeReport` as a dict; None in lock-step).
     """
 
     sample_index: np.ndarray
@@ -71,6 +77,9 @@ class GraphRun:
     samples: int
     faulted: bool
     events: list[str]
+    fault: str = ""
+    stopped: bool = False
+    realtime: dict | None = None
 
     @property
     def gap_m(self) -> np.ndarray:
@@ -114,6 +123,9 @@ def build_rig(options: GraphOptions, context: Context, *, wait_for_force: bool,
             Parameter("initial_gap_offset_m", value=float(options.initial_gap_offset_m)),
             Parameter("publish_state", value=options.publish_state),
             Parameter("wait_for_force", value=wait_for_force),
+            # Peers in this process cannot die apart from it, and an experiment node here may hold
+            # the lock-step plant between goals on purpose: no peer timeout.
+            Parameter("peer_timeout_s", value=IN_PROCESS_PEER_TIMEOUT_S),
         ],
     )
     controller = ControllerNode(
@@ -138,7 +150,25 @@ def run_graph(
     domain_id: int | None = None,
     on_progress: Callable[[float, float], None] | None = None,
 ) -> GraphRun:
-    """Run plant + controller in lock-step (or real time) for ``options.duration_s`` of plant time."""
+    """Run plant + controller in lock-step (or real time) for ``options.duration_s`` of plant time.
+
+    A SIGINT / SIGTERM (with :mod:`maglev_plant.process` installed) ends the run early and cleanly:
+    the result then has ``stopped`` set and holds what ran.
+    """
+    with process.flag_only() as stop:
+        run = _run_graph(options, switches, extra_nodes, domain_id, on_progress)
+        if stop is not None and stop.requested:
+            run.stopped = True
+        return run
+
+
+def _run_graph(
+    options: GraphOptions,
+    switches: Sequence[Switch],
+    extra_nodes: Callable[[Context], Sequence[rclpy.node.Node]] | None,
+    domain_id: int | None,
+    on_progress: Callable[[float, float], None] | None,
+) -> GraphRun:
     context = Context()
     rclpy.init(context=context, domain_id=domain_id)
     try:
@@ -169,12 +199,14 @@ def run_graph(
         end = time.perf_counter()
         spin_until(executor, lambda: trace is None or (trace.index and trace.index[-1] == plant.sim.index),
                    timeout_s=2.0)
+        realtime = plant.realtime_report()
         events = [str(e) for e in controller.log_lines]
         executor.shutdown()
         for node in nodes:
             node.destroy_node()
         idx = np.asarray(trace.index if trace else [], dtype=np.int64)
         gap = np.asarray(trace.gap, dtype=float) if trace and trace.gap else np.zeros((0, 1))
-        return GraphRun(idx, gap, applied, end - started, plant.sim.index, plant.faulted, events)
+        return GraphRun(idx, gap, applied, end - started, plant.sim.index, plant.faulted, events,
+                        fault=plant.fault_detail, realtime=realtime)
     finally:
         context.try_shutdown()

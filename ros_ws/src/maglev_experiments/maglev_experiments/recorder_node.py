@@ -27,7 +27,6 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
-import rclpy
 from maglev_interfaces.msg import (
     CoilCommand,
     CoilCurrent,
@@ -46,7 +45,7 @@ from std_msgs.msg import String
 from maglev_experiments.bags import BagRecorder, ExperimentMetadata, RecordingReport, SweepStep, WriterOptions
 from maglev_experiments.bags.typestore import maglev_typestore
 from maglev_experiments.cdr_index import PER_SAMPLE_TYPES, sample_index_of
-from maglev_plant.ros_spin import run_nodes
+from maglev_plant.ros_spin import run_node_process
 
 #: The graph's topics (relative names resolve in the recorder's namespace) and their types.
 GRAPH_TOPICS: dict[str, type] = {
@@ -238,16 +237,24 @@ def report_dict(report: RecordingReport) -> dict[str, Any]:
 
 
 def main(args: list[str] | None = None) -> None:
-    """Entry point: ``python -m maglev_experiments.recorder_node --ros-args -p bag_dir:=DIR``."""
-    rclpy.init(args=args)
-    try:
-        node = RecorderNode()
-    except (ValueError, OSError) as exc:
-        rclpy.try_shutdown()
-        raise SystemExit(f"maglev_recorder: {exc}") from None
-    run_nodes([node])
-    json.dump(report_dict(node.close()), sys.stdout)
-    sys.stdout.write("\n")
+    """Entry point: ``python -m maglev_experiments.recorder_node --ros-args -p bag_dir:=DIR``.
+
+    Runs until SIGINT / SIGTERM, closes the bag (in ``destroy_node``) and prints its accounting as
+    one JSON line on stdout; bad input (a bag that exists, an unwritable directory) is one line
+    on stderr and exit status 2.
+    """
+    nodes: list[RecorderNode] = []
+
+    def build() -> list[RecorderNode]:
+        nodes.append(RecorderNode())
+        return nodes
+
+    def report() -> None:
+        if nodes:
+            json.dump(report_dict(nodes[0].close()), sys.stdout)
+            sys.stdout.write("\n")
+
+    run_node_process("maglev_recorder", build, args=args, after=report)
 
 
 if __name__ == "__main__":

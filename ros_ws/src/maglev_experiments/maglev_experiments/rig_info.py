@@ -111,9 +111,18 @@ async def get_values(client: AsyncParameterClient, target: str, names: list[str]
     return out
 
 
-async def set_value(client: AsyncParameterClient, name: str, value: Any) -> tuple[bool, str]:
-    """Set one parameter; ``(successful, reason)``."""
-    response = await client.set_parameters([Parameter(name, value=value)])
+async def set_value(client: AsyncParameterClient, name: str, value: Any, *, node: Node | None = None,
+                    timeout_s: float = 2.0) -> tuple[bool, str]:
+    """Set one parameter; ``(successful, reason)``. With ``node`` the wait is bounded by
+    ``timeout_s`` (a peer that died never answers): ``(False, "no answer ...")`` then."""
+    future = client.set_parameters([Parameter(name, value=value)])
+    if node is not None:
+        deadline = time.monotonic() + timeout_s
+        while not future.done():
+            if time.monotonic() > deadline:
+                return False, f"no answer within {timeout_s:g} s"
+            await sleep(node, POLL_S)
+    response = await future
     result = response.results[0]
     return bool(result.successful), str(result.reason)
 

@@ -33,6 +33,7 @@ from maglev_experiments.experiment_node import ExperimentNode
 from maglev_experiments.graph import GraphOptions, build_rig
 from maglev_experiments.protocols import ProtocolError, protocol_from_dict
 from maglev_experiments.recorder_node import RecorderNode, report_dict
+from maglev_plant import process
 from maglev_plant.ros_spin import make_executor, spin_until
 
 Attach = Literal["auto", "never", "always"]
@@ -222,6 +223,17 @@ def run_experiments(
         raise ValueError("goals: need at least one (protocol, params) goal")
     for protocol, params in goals:  # a bad field fails before anything starts
         protocol_from_dict(protocol, params)
+    with process.flag_only():  # SIGINT / SIGTERM: cancel the goal, close the bag, return what ran
+        return _run_session(goals, bag_dir, opts, on_feedback)
+
+
+def _stopping() -> bool:
+    stop = process.current()
+    return stop is not None and stop.requested
+
+
+def _run_session(goals: Sequence[Goal], bag_dir: Path | str, opts: SessionOptions,
+                 on_feedback: FeedbackFn | None) -> SessionResult:
     context = Context()
     rclpy.init(context=context, domain_id=opts.domain_id)
     if opts.quiet:
@@ -257,6 +269,8 @@ def run_experiments(
         if not spin_until(
             executor, lambda: recorder.matched() and action.server_is_ready(), timeout_s=opts.start_timeout_s
         ):
+            if _stopping():
+                raise ExperimentError("stopped by a signal while the graph came up")
             missing = [t for t in recorder.subscriptions_by_topic if not recorder.matched([t])]
             raise GraphError(
                 f"the graph did not come up within {opts.start_timeout_s:g} s; no publisher on "
@@ -266,9 +280,9 @@ def run_experiments(
         for i, (protocol, params) in enumerate(goals):
             relay = None if on_feedback is None else (lambda fb, i=i: on_feedback(i, fb))
             outcomes.append(_run_goal(client_node, executor, action, protocol, params, opts, relay))
-            if not outcomes[-1].success:
+            if not outcomes[-1].success or _stopping():
                 break
-        _drain(executor, recorder)
+        _drain(executor, recorder, max_s=0.3 if _stopping() else 2.0)
         report = report_dict(recorder.close())
         return SessionResult(outcomes, recorder.path, report, attached, time.perf_counter() - started)
     finally:
@@ -302,15 +316,19 @@ def _run_goal(
     )
     spin_until(executor, goal_future.done, timeout_s=opts.start_timeout_s)
     handle = goal_future.result() if goal_future.done() else None
+    if handle is None and _stopping():
+        raise ExperimentError("stopped by a signal before the goal started")
     if handle is None or not handle.accepted:
         raise _goal_rejected(node, executor, protocol, params_json)
     result_future = handle.get_result_async()
     try:
         if not spin_until(executor, result_future.done, timeout_s=opts.timeout_s):
             raise KeyboardInterrupt
-    except KeyboardInterrupt:  # Ctrl-C or the wall-time limit: cancel, keep what was recorded
+    except KeyboardInterrupt:  # Ctrl-C, SIGTERM or the wall-time limit: cancel, keep what was recorded
         cancel = handle.cancel_goal_async()
-        spin_until(executor, lambda: cancel.done() and result_future.done(), timeout_s=10.0)
+        # Bounded: a stop signal leaves the process STOP_DEADLINE_S in all (maglev_plant.process).
+        spin_until(executor, lambda: cancel.done() and result_future.done(),
+                   timeout_s=0.6 if _stopping() else 10.0, until_stop=False)
     if not result_future.done():
         raise ExperimentError("no result from the experiment node (cancelled, and it did not answer)")
     result = result_future.result().result

@@ -5,6 +5,15 @@ uint8 DROP=2
 uint8 SATURATION=3
 uint8 RECOVERED=4
 uint8 REJECTED_INPUT=5
+# Lock-step: no command (or force) for the pending sample within peer_timeout_s; PEER_RETURNED
+# when one arrives again. A plant with a duration_s then stops and exits non-zero.
+uint8 PEER_TIMEOUT=6
+uint8 PEER_RETURNED=7
+# Another plant claims this rig (same namespace and domain): detail names it. The plant that
+# started later stops at once and exits non-zero; the earlier one reports it and goes on.
+uint8 SECOND_PLANT=8
+# Realtime: the plant cannot hold its rate (samples computed later than one period, see /diagnostics).
+uint8 BEHIND_SCHEDULE=9
 std_msgs/Header header
 uint64 sample_index
 uint8 kind

@@ -12,34 +12,49 @@ simulation itself.
 
 Modes: ``lockstep`` advances one sample when the command for the last published
 sample has arrived (and, with ``wait_for_force``, the force for it): deterministic and
-as fast as the graph allows. ``realtime`` advances on a wall-clock timer with the
-latest command held.
+as fast as the graph allows; a peer silent for ``peer_timeout_s`` is a PEER_TIMEOUT event (and
+the end of a run with a ``duration_s``). ``realtime`` computes every sample when it is due on the
+monotonic clock with the latest command held, and counts the samples it computed late
+(:mod:`maglev_plant.realtime`, published on ``/diagnostics``).
+
+The plant holds the rig's claim (:mod:`maglev_plant.rig_claim_ros`): a second plant on the same
+domain and namespace is a SECOND_PLANT event in both, and the one that started later stops.
 """
 
 from __future__ import annotations
 
+import json
 import math
+import sys
+import time
 from dataclasses import dataclass
 
 import numpy as np
-import rclpy
 from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from maglev_interfaces.msg import CoilCommand, CoilCurrent, ExternalForce, GapMeasurement, PlantEvent, PlantState
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from maglev_plant.errors import MaglevPlantError
 from maglev_plant.models import load_model
 from maglev_plant.models.base import PlantEvent as PlantEventKind
-from maglev_plant.ros_spin import run_nodes
+from maglev_plant.process import EXIT_FAULT
+from maglev_plant.realtime import RealtimeReport, RealtimeSchedule
+from maglev_plant.rig_claim import Claim
+from maglev_plant.rig_claim_ros import ClaimWatcher
+from maglev_plant.ros_spin import run_node_process
 from maglev_plant.simulator import PlantSimulator, Sample
 from maglev_plant.wire import WireCodec, WireFormatError
 
 # Reliable with a deep history: a subscriber that stalls (a recorder process starting cold) gets
 # every sample re-sent as long as it is less than 1000 samples behind.
 DATA_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+# Events are kept for late joiners (a recorder or an experiment node that starts after a CONTACT
+# or a SECOND_PLANT still hears it): transient-local, the last 100.
+EVENT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 MODE_OF = {"current": CoilCommand.MODE_CURRENT, "voltage": CoilCommand.MODE_VOLTAGE}
 EVENT_MSG_KIND = {
     PlantEventKind.CONTACT: PlantEvent.CONTACT,
@@ -49,6 +64,11 @@ EVENT_MSG_KIND = {
 # Lock-step re-sends the pending sample when no command came for this long (a first
 # message can be lost while discovery completes on one side only).
 RESEND_PERIOD_S = 0.25
+#: /diagnostics is published this often, s (the ROS convention is about 1 Hz).
+DIAGNOSTICS_PERIOD_S = 1.0
+#: A realtime timer fires at the sample rate up to this rate; above it, it fires at this rate and
+#: computes every due sample per callback (a 20 kHz timer would cost more than the samples).
+MAX_TIMER_RATE_HZ = 2000.0
 
 
 def time_of_ns(stamp_ns: int) -> Time:
@@ -92,8 +112,14 @@ class PlantNode(Node):
         self.duration_s = d("duration_s", 0.0, "Stop advancing after this simulated time, s (0 = never)")
         self.publish_state = d("publish_state", True, "Publish the truth state on plant_state every sample")
         self.publish_clock = d("publish_clock", True, "Publish /clock every sample")
+        self.peer_timeout_s = d("peer_timeout_s", 3.0, "Lock-step: a peer silent this long is a PEER_TIMEOUT, s")
         if self.mode not in ("lockstep", "realtime"):
             raise MaglevPlantError(f"mode must be 'lockstep' or 'realtime', not {self.mode!r}")
+        for name, value in (("rate_hz", rate_hz), ("peer_timeout_s", self.peer_timeout_s),
+                            ("duration_s", self.duration_s)):
+            if not (math.isfinite(value) and value >= 0.0) or (name != "duration_s" and value == 0.0):
+                allowed = ">= 0 (0 = never stop)" if name == "duration_s" else "> 0"
+                raise MaglevPlantError(f"{name} must be a finite number {allowed}, not {value!r}")
         self.add_on_set_parameters_callback(self._validate_parameters)
 
         model = load_model(model_name, params or None)
@@ -105,18 +131,29 @@ class PlantNode(Node):
         self._pending_command: tuple[float, ...] | None = None
         self.finished = False
         self.faulted = False
+        self.exit_status = 0  # EXIT_FAULT once the plant stopped because of a fault
+        self.fault_detail = ""  # why, then
         self.events_published = 0
         self.samples_published = 0
+        # Lock-step: when the pending sample went out; None until a peer first answered (a controller
+        # that is still starting is not a silent peer).
+        self._waiting_since_s: float | None = None
+        self._peer_silent = False
+        self.schedule: RealtimeSchedule | None = None
 
         self.pub_gap = self.create_publisher(GapMeasurement, "gap", DATA_QOS)
         self.pub_current = self.create_publisher(CoilCurrent, "coil_current", DATA_QOS)
         self.pub_state = self.create_publisher(PlantState, "plant_state", DATA_QOS)
-        self.pub_event = self.create_publisher(PlantEvent, "plant_events", QoSProfile(depth=1000))
+        self.pub_event = self.create_publisher(PlantEvent, "plant_events", EVENT_QOS)
         self.pub_clock = self.create_publisher(Clock, "/clock", 10)
+        self.pub_diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.create_subscription(CoilCommand, "coil_command", self._on_command, DATA_QOS, raw=True)
         self.create_subscription(ExternalForce, "force", self._on_force, DATA_QOS, raw=True)
+        self.claim = Claim.new(self.get_fully_qualified_name(), model_name, self.mode, rate_hz)
+        self.claims = ClaimWatcher(self, self._on_second_plant, own=self.claim)
+        self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
         if self.mode == "realtime":
-            self.create_timer(self.sim.dt_s, self._on_timer)
+            self.create_timer(1.0 / min(rate_hz, MAX_TIMER_RATE_HZ), self._on_timer)
             self._publish(self.sim.sample())
         else:
             self._last_progress_index = -1
@@ -136,8 +173,10 @@ class PlantNode(Node):
         for p in params:
             if p.name == "duration_s" and not (math.isfinite(p.value) and p.value >= 0.0):
                 return SetParametersResult(successful=False, reason="duration_s must be finite and >= 0")
+            if p.name == "peer_timeout_s" and not (math.isfinite(p.value) and p.value > 0.0):
+                return SetParametersResult(successful=False, reason="peer_timeout_s must be finite and > 0")
         for p in params:  # all valid: apply
-            if p.name in ("wait_for_force", "duration_s", "publish_state", "publish_clock"):
+            if p.name in ("wait_for_force", "duration_s", "publish_state", "publish_clock", "peer_timeout_s"):
                 setattr(self, p.name, p.value)
         return SetParametersResult(successful=True)
 
@@ -184,18 +223,65 @@ class PlantNode(Node):
             return
         self._pending_command = None
         self._held_command = np.asarray(cmd, dtype=float)
+        if self._peer_silent:
+            self._peer_silent = False
+            self._event(PlantEvent.PEER_RETURNED, -1, f"lock-step: sample {self.sim.index} answered again")
         self._advance()
+        self._waiting_since_s = time.monotonic()
 
     def _on_timer(self) -> None:
-        if not self.finished:
+        now = time.monotonic()
+        schedule = self.schedule
+        if schedule is None:  # the clock starts when the node spins: sample 1 is due one period from now
+            schedule = self.schedule = RealtimeSchedule(self.sim.rate_hz, now + self.sim.dt_s)
+        for _ in range(schedule.due(now)):
+            if self.finished:
+                return
+            schedule.record(time.monotonic())
             self._advance()
+        if schedule.warning_due(now):
+            report = schedule.report(now)
+            what = ("cannot hold" if not report.holds_rate else "is behind at")
+            self._event(PlantEvent.BEHIND_SCHEDULE, -1,
+                        f"realtime {what} {schedule.rate_hz:g} Hz: {report.achieved_rate_hz:.0f} samples/s over the "
+                        f"last second, {report.overruns} of {report.samples} samples late by more than a period "
+                        f"(worst {report.max_lateness_s * 1e3:.1f} ms)")
 
     def _resend_if_stalled(self) -> None:
         if self.finished:
             return
         if self._last_progress_index == self.sim.index:
             self._publish(self.sim.sample())
+            silent_s = 0.0 if self._waiting_since_s is None else time.monotonic() - self._waiting_since_s
+            if not self._peer_silent and self._waiting_since_s is not None and silent_s >= self.peer_timeout_s:
+                self._peer_silent = True
+                self._peer_timeout(silent_s)
         self._last_progress_index = self.sim.index
+
+    def _peer_timeout(self, silent_s: float) -> None:
+        waiting_for = ("the force (experiment node)" if self._pending_command is not None
+                       else "the coil_command (controller)")
+        detail = (f"lock-step: no answer for sample {self.sim.index} for {silent_s:.1f} s (peer_timeout_s = "
+                  f"{self.peer_timeout_s:g} s): waiting for {waiting_for}")
+        if self.duration_s > 0.0:
+            detail += "; stopping the run"
+            self.fault_detail = detail
+            self.finished = True
+            self.faulted = True
+            self.exit_status = EXIT_FAULT
+        self._event(PlantEvent.PEER_TIMEOUT, -1, detail)
+
+    def _on_second_plant(self, keeper: Claim, intruder: Claim) -> None:
+        if intruder.rig_id == self.claim.rig_id:
+            self.fault_detail = (f"another plant already holds this rig: {keeper.describe()}; this plant stops "
+                                 "(one rig per domain and namespace)")
+            self._event(PlantEvent.SECOND_PLANT, -1, self.fault_detail)
+            self.finished = True
+            self.faulted = True
+            self.exit_status = EXIT_FAULT
+        else:
+            self._event(PlantEvent.SECOND_PLANT, -1, f"a second plant started on this rig: {intruder.describe()}; "
+                        "it must stop (the earlier plant keeps the rig)")
 
     def _advance(self) -> None:
         offset = self._force.actuator_offset or None
@@ -235,20 +321,68 @@ class PlantNode(Node):
         ev.detail = detail
         self.pub_event.publish(ev)
         self.events_published += 1
-        if kind != PlantEvent.SATURATION:
+        if kind in (PlantEvent.SECOND_PLANT, PlantEvent.PEER_TIMEOUT) and self.finished:
+            self.get_logger().error(f"sample {self.sim.index}: {detail}")
+        elif kind != PlantEvent.SATURATION:
             self.get_logger().warning(f"sample {self.sim.index}: {detail}")
+
+    # -- diagnostics ---------------------------------------------------------------------------
+    def realtime_report(self) -> dict[str, object] | None:
+        """The realtime accounting so far (None in lock-step)."""
+        if self.mode != "realtime":
+            return None
+        if self.schedule is None:  # never spun
+            return RealtimeReport(0, 0, 0.0, self.sim.rate_hz, 0.0, True).to_dict()
+        return self.schedule.report(time.monotonic()).to_dict()
+
+    def _publish_diagnostics(self) -> None:
+        status = DiagnosticStatus(name=f"{self.get_fully_qualified_name()}: {self.mode}",
+                                  hardware_id=self.claim.rig_id, level=DiagnosticStatus.OK, message="ok")
+        values = {"sample_index": self.sim.index, "rate_hz": self.sim.rate_hz, "model": self.sim.model.name}
+        if self.schedule is not None:
+            report = self.schedule.report(time.monotonic())
+            values.update(report.to_dict())
+            if not report.holds_rate:
+                status.level, status.message = DiagnosticStatus.ERROR, f"cannot hold {report.rate_hz:g} Hz"
+            elif self.schedule.behind:
+                status.level, status.message = DiagnosticStatus.WARN, "behind schedule"
+        else:
+            values["peer_silent"] = self._peer_silent
+            if self._peer_silent:
+                status.level, status.message = DiagnosticStatus.WARN, "lock-step peer silent"
+        if self.claims.conflict:
+            status.level, status.message = DiagnosticStatus.ERROR, "a second plant claims this rig"
+        if self.faulted:
+            status.level = DiagnosticStatus.ERROR
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = self.get_clock().now().to_msg()
+        self.pub_diagnostics.publish(array)
 
 
 def main(args: list[str] | None = None) -> None:
-    """Entry point of ``ros2 run maglev_plant plant``."""
-    rclpy.init(args=args)
-    try:
-        node = PlantNode()
-    except (MaglevPlantError, ValueError) as exc:
-        rclpy.try_shutdown()
-        raise SystemExit(f"maglev_plant: {exc}") from None
-    # A run with duration_s > 0 ends the process once the last sample is out.
-    run_nodes([node], done=lambda: node.finished and node.duration_s > 0.0)
+    """Entry point of ``ros2 run maglev_plant plant``.
+
+    Exit status: 0 at the end of a ``duration_s`` run or after SIGINT / SIGTERM, 3 after a fault
+    that stopped the plant (a peer timeout with ``duration_s``, a second plant), 2 for bad input.
+    A realtime plant prints its accounting as one JSON line on stdout when it ends.
+    """
+    nodes: list[PlantNode] = []
+
+    def build() -> list[PlantNode]:
+        nodes.append(PlantNode())
+        return nodes
+
+    def finished() -> bool:  # a run with duration_s > 0 (or a refused plant) ends the process
+        node = nodes[0]
+        return node.finished and (node.duration_s > 0.0 or node.exit_status != 0)
+
+    def report() -> None:
+        if nodes and nodes[0].mode == "realtime":
+            sys.stdout.write(json.dumps({"realtime": nodes[0].realtime_report()}) + "\n")
+
+    run_node_process("maglev_plant", build, args=args, done=finished,
+                     exit_code=lambda: nodes[0].exit_status if nodes else 0, after=report)
 
 
 if __name__ == "__main__":

@@ -1,21 +1,27 @@
-"""Spinning helpers shared by the nodes' entry points and the in-process graph.
+"""Spinning helpers shared by the nodes' entry points and the in-process graphs.
 
-``rclpy.experimental.EventsExecutor`` is about ten times faster than the
-SingleThreadedExecutor here, but its ``spin()`` busy-loops and ignores SIGINT, so
-we always loop on ``spin_once(timeout_sec=...)`` with a predicate.
+``rclpy.experimental.EventsExecutor`` is about ten times faster than the SingleThreadedExecutor
+here, but its ``spin()`` busy-loops and ignores SIGINT, and its constructor takes SIGINT/SIGTERM
+for itself, so we always loop on ``spin_once(timeout_sec=...)`` with a predicate and put the
+process's own handler back after building one (:mod:`maglev_plant.process`).
 """
 
 from __future__ import annotations
 
-import signal
+import sys
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Sequence
+from typing import NoReturn
 
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import Executor, ExternalShutdownException
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
+from maglev_plant import process
+
+#: Longest a spin loop sleeps before it looks at its predicate (and the stop flag) again, s.
 SPIN_SLICE_S = 0.05
 
 
@@ -23,7 +29,9 @@ def make_executor(context: Context | None = None) -> Executor:
     """The executor we use everywhere: EventsExecutor (never MultiThreadedExecutor)."""
     from rclpy.experimental import EventsExecutor
 
-    return EventsExecutor(context=context)
+    executor = EventsExecutor(context=context)
+    process.reassert_handlers()  # its constructor installed a one-shot handler of its own
+    return executor
 
 
 def spin_until(
@@ -32,11 +40,20 @@ def spin_until(
     *,
     timeout_s: float | None = None,
     on_idle: Callable[[], None] | None = None,
+    until_stop: bool = True,
 ) -> bool:
-    """Spin until ``done()`` is true; False if ``timeout_s`` (wall clock) ran out first."""
+    """Spin until ``done()`` is true; False if ``timeout_s`` (wall clock) ran out first.
+
+    Also returns (False, unless ``done()``) once the process was asked to stop, so no loop of
+    ours outlives a SIGINT / SIGTERM; ``until_stop=False`` is for the short, bounded loops of a
+    clean stop itself (cancel a goal, drain a recorder), which the stop watchdog bounds.
+    """
     deadline = None if timeout_s is None else time.monotonic() + timeout_s
     context = executor.context
+    stop = process.current() if until_stop else None
     while context.ok() and not done():
+        if stop is not None and stop.requested:
+            return done()
         if deadline is not None and time.monotonic() > deadline:
             return False
         executor.spin_once(timeout_sec=SPIN_SLICE_S)
@@ -45,23 +62,76 @@ def spin_until(
     return done()
 
 
-def run_nodes(nodes: Iterable[Node], done: Callable[[], bool] = lambda: False) -> None:
-    """Entry-point body: spin ``nodes`` until ``done()`` or Ctrl-C / SIGTERM, then clean up."""
-    nodes = list(nodes)
-    executor = make_executor()
-    for node in nodes:
-        executor.add_node(node)
-    # SIGINT/SIGTERM only set a flag: an exception raised by a signal inside a compiled kernel
-    # call surfaces as a SystemError instead of a clean stop (seen at SIGINT during a run).
-    stop_requested: list[int] = []
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, lambda received, _frame: stop_requested.append(received))
+#: Errors that mean "the user gave bad input" at a node's start: one line, exit status 2.
+def _bad_input_errors() -> tuple[type[BaseException], ...]:
+    from rclpy.exceptions import NameValidationException, ParameterException
+
+    from maglev_plant.errors import MaglevPlantError
+
+    return (MaglevPlantError, ValueError, OSError, ParameterException, NameValidationException)
+
+
+def run_node_process(
+    label: str,
+    build: Callable[[], Sequence[Node]],
+    *,
+    args: list[str] | None = None,
+    done: Callable[[], bool] = lambda: False,
+    exit_code: Callable[[], int] = lambda: 0,
+    after: Callable[[], None] | None = None,
+    bad_input: tuple[type[BaseException], ...] = (),
+) -> NoReturn:
+    """The whole life of a node executable: signals, init, build, spin, bounded teardown, exit.
+
+    ``build`` makes the nodes (bad input raises one of ``bad_input`` or the common errors: one
+    line on stderr, exit 2); the process spins until ``done()`` or SIGINT / SIGTERM; ``after``
+    runs after the nodes are destroyed (e.g. the recorder's final report); the exit status is 0
+    after a stop signal, else ``exit_code()``. The stop is bounded (:mod:`maglev_plant.process`).
+    """
+    stop = process.install(label=label)
+    errors = (*_bad_input_errors(), *bad_input)
+    nodes: list[Node] = []
     try:
-        spin_until(executor, lambda: bool(stop_requested) or done())
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        # A stop signal during start-up unwinds it (KeyboardInterrupt, when the entry point asked
+        # for that); while spinning it only sets the flag the spin loop looks at.
+        try:
+            rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        except KeyboardInterrupt:
+            raise
+        except Exception as exc:  # malformed --ros-args and the like: rclpy says what is wrong
+            _fail(label, exc)
+        try:
+            nodes = list(build())
+        except errors as exc:
+            _fail(label, exc)
+        stop.raise_in_main = False
+        if not stop.requested:
+            executor = make_executor()
+            for node in nodes:
+                executor.add_node(node)
+            try:
+                spin_until(executor, lambda: stop.requested or done())
+            except (KeyboardInterrupt, ExternalShutdownException):
+                pass
+            stop.arm_watchdog()  # a stop of our own (done) is bounded too
+            executor.shutdown(timeout_sec=0.5)
+    except (KeyboardInterrupt, SystemError):
+        # SystemError: a KeyboardInterrupt raised inside a C extension's callback during start-up
+        if not stop.requested:
+            raise
     finally:
-        executor.shutdown()
+        stop.raise_in_main = False
         for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()
+    if after is not None:
+        after()
+    process.exit_now(stop.exit_code(exit_code()))
+
+
+def _fail(label: str, exc: BaseException) -> NoReturn:
+    """One line for a user, exit status 2 (no traceback)."""
+    message = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+    print(f"{label}: {message}", file=sys.stderr)
+    rclpy.try_shutdown()
+    process.exit_now(process.EXIT_BAD_INPUT)

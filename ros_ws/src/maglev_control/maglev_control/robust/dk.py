@@ -176,8 +176,13 @@ def dk_iteration(problem: MuProblem, options: DKOptions | None = None) -> Synthe
                 it, hres.gamma, peak, float(bounds.peak_freq_rad_s or 0.0), int(k.nstates), fit_orders
             )
         )
-        if best is None or peak < best[0] * (1.0 - opts.improvement_tol):
+        # The best controller is the lowest peak seen; the tolerance only decides when to stop (a
+        # later step that improves by less than it is still the better controller: keeping the
+        # earlier one made the result differ from the history's minimum by up to the tolerance).
+        improved = best is None or peak < best[0] * (1.0 - opts.improvement_tol)
+        if best is None or peak < best[0]:
             best = (peak, k, bounds, tuple(scales))
+        if improved:
             stall = 0
         else:
             stall += 1

@@ -1,0 +1,113 @@
+"""A peer killed with SIGKILL mid-run ends in a stated fault and clean exits, never in a hang.
+
+Controller killed: the lock-step plant publishes PEER_TIMEOUT after ``peer_timeout_s`` and, with a
+``duration_s``, exits 3; without one it waits with near-zero CPU. Plant killed: the experiment goal
+aborts naming it. Experiment node killed: the plant (waiting for its force) times out the same way.
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import rclpy
+from maglev_interfaces.action import RunExperiment
+from maglev_interfaces.msg import PlantEvent
+from node_processes import EVENT_TIMEOUT_S, START_TIMEOUT_S, Probe, Processes, cpu_seconds
+from rclpy.action import ActionClient
+
+RIG = ("model:=ball_inoue", "rate_hz:=1000.0")
+PEER_TIMEOUT = "peer_timeout_s:=1.0"
+
+
+@pytest.fixture
+def procs(tmp_path):
+    running = Processes(tmp_path)
+    yield running
+    running.kill_all()
+
+
+@pytest.fixture
+def probe(ros_context):
+    p = Probe(ros_context)
+    yield p
+    p.close()
+
+
+def test_controller_killed_plant_with_duration_exits_with_the_fault(procs, probe) -> None:
+    ctrl = procs.start("controller", *RIG)
+    plant = procs.start("plant", *RIG, PEER_TIMEOUT, "duration_s:=600.0")
+    assert probe.wait_for(lambda: len(probe.statuses) >= 50, START_TIMEOUT_S)
+    ctrl.kill()
+    ctrl.wait()
+    event = probe.wait_for_event(PlantEvent.PEER_TIMEOUT)
+    assert event is not None and "waiting for the coil_command (controller)" in event.detail
+    assert probe.wait_for_exit(plant) == 3
+    assert procs.stderr(plant).count("no answer for sample") == 1, "logged once"
+
+
+def test_controller_killed_plant_without_duration_waits_idle(procs, probe) -> None:
+    ctrl = procs.start("controller", *RIG)
+    plant = procs.start("plant", *RIG, PEER_TIMEOUT, "publish_clock:=false")
+    assert probe.wait_for(lambda: len(probe.statuses) >= 50, START_TIMEOUT_S)
+    ctrl.kill()
+    ctrl.wait()
+    assert probe.wait_for_event(PlantEvent.PEER_TIMEOUT) is not None
+    # Waiting: a re-send every 0.25 s and nothing else. Measured over the next 40 re-sends.
+    before, at = cpu_seconds(plant.pid), len(probe.gaps)
+    import time
+
+    t0 = time.monotonic()
+    assert probe.wait_for(lambda: len(probe.gaps) >= at + 40)
+    used = (cpu_seconds(plant.pid) - before) / (time.monotonic() - t0)
+    assert used < 0.1, f"the waiting plant used {used:.0%} of a core"
+    assert plant.poll() is None and procs.stderr(plant).count("no answer for sample") == 1
+    # The controller comes back: the loop resumes, PEER_RETURNED says so.
+    procs.start("controller", *RIG, name="controller_again")
+    assert probe.wait_for_event(PlantEvent.PEER_RETURNED, START_TIMEOUT_S) is not None
+    n = len(probe.gaps)
+    assert probe.wait_for(lambda: len(probe.gaps) >= n + 100), "lock-step resumed"
+
+
+def _send_goal(ros_context, executor, params: dict) -> tuple[ActionClient, object]:
+    node = rclpy.create_node("test_action_client", context=ros_context)
+    executor.add_node(node)
+    client = ActionClient(node, RunExperiment, "run_experiment")
+    from maglev_plant.ros_spin import spin_until
+
+    assert spin_until(executor, client.server_is_ready, timeout_s=START_TIMEOUT_S)
+    goal = client.send_goal_async(RunExperiment.Goal(protocol="harmonic", params_json=json.dumps(params)))
+    assert spin_until(executor, goal.done, timeout_s=EVENT_TIMEOUT_S) and goal.result().accepted
+    return client, goal.result()
+
+
+def test_plant_killed_mid_experiment_aborts_the_goal(procs, probe, ros_context) -> None:
+    experiment = procs.start("experiment", PEER_TIMEOUT)
+    procs.start("controller", *RIG)
+    plant = procs.start("plant", *RIG)
+    assert probe.wait_for(lambda: len(probe.statuses) >= 50, START_TIMEOUT_S)
+    _, handle = _send_goal(ros_context, probe.executor, {"freq_hz": 12.0, "amplitude_n": 0.1, "n_periods": 10000})
+    result = handle.get_result_async()
+    n = len(probe.gaps)
+    assert probe.wait_for(lambda: len(probe.gaps) > n + 200), "the experiment runs"
+    plant.kill()
+    plant.wait()
+    assert probe.wait_for(result.done), "the goal ended"
+    outcome = result.result().result
+    assert not outcome.success and "no gap sample from the plant" in outcome.message
+    assert experiment.poll() is None
+
+
+def test_experiment_node_killed_plant_times_out_waiting_for_force(procs, probe, ros_context) -> None:
+    experiment = procs.start("experiment")
+    procs.start("controller", *RIG)
+    plant = procs.start("plant", *RIG, PEER_TIMEOUT, "duration_s:=600.0")
+    assert probe.wait_for(lambda: len(probe.statuses) >= 50, START_TIMEOUT_S)
+    _send_goal(ros_context, probe.executor, {"freq_hz": 12.0, "amplitude_n": 0.1, "n_periods": 10000})
+    n = len(probe.gaps)
+    assert probe.wait_for(lambda: len(probe.gaps) > n + 200), "the experiment runs (the plant waits for force)"
+    experiment.kill()
+    experiment.wait()
+    event = probe.wait_for_event(PlantEvent.PEER_TIMEOUT)
+    assert event is not None and "waiting for the force (experiment node)" in event.detail
+    assert probe.wait_for_exit(plant) == 3
