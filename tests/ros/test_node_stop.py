@@ -18,25 +18,11 @@ import sys
 import pytest
 from diagnostic_msgs.msg import DiagnosticStatus
 from maglev_interfaces.msg import PlantEvent
-from node_processes import START_TIMEOUT_S, Probe, Processes, stop_and_time
+from node_processes import START_TIMEOUT_S, Processes, stop_and_time
 
 from maglev_plant.process import STOP_DEADLINE_S
 
 LOCKSTEP_RIG = ("model:=ball_inoue", "rate_hz:=1000.0")
-
-
-@pytest.fixture
-def procs(tmp_path):
-    running = Processes(tmp_path)
-    yield running
-    running.kill_all()
-
-
-@pytest.fixture
-def probe(ros_context):
-    p = Probe(ros_context)
-    yield p
-    p.close()
 
 
 def _assert_clean_stop(procs: Processes, proc, signum: int) -> None:

@@ -9,29 +9,14 @@ from __future__ import annotations
 
 import json
 
-import pytest
 import rclpy
 from maglev_interfaces.action import RunExperiment
 from maglev_interfaces.msg import PlantEvent
-from node_processes import EVENT_TIMEOUT_S, START_TIMEOUT_S, Probe, Processes, cpu_seconds
+from node_processes import EVENT_TIMEOUT_S, START_TIMEOUT_S, cpu_seconds
 from rclpy.action import ActionClient
 
 RIG = ("model:=ball_inoue", "rate_hz:=1000.0")
 PEER_TIMEOUT = "peer_timeout_s:=1.0"
-
-
-@pytest.fixture
-def procs(tmp_path):
-    running = Processes(tmp_path)
-    yield running
-    running.kill_all()
-
-
-@pytest.fixture
-def probe(ros_context):
-    p = Probe(ros_context)
-    yield p
-    p.close()
 
 
 def test_controller_killed_plant_with_duration_exits_with_the_fault(procs, probe) -> None:
@@ -70,14 +55,18 @@ def test_controller_killed_plant_without_duration_waits_idle(procs, probe) -> No
 
 
 def _send_goal(ros_context, executor, params: dict) -> tuple[ActionClient, object]:
+    """Send a harmonic goal and wait until it runs (its feedback reports progress)."""
+    from maglev_plant.ros_spin import spin_until
+
     node = rclpy.create_node("test_action_client", context=ros_context)
     executor.add_node(node)
     client = ActionClient(node, RunExperiment, "run_experiment")
-    from maglev_plant.ros_spin import spin_until
-
     assert spin_until(executor, client.server_is_ready, timeout_s=START_TIMEOUT_S)
-    goal = client.send_goal_async(RunExperiment.Goal(protocol="harmonic", params_json=json.dumps(params)))
+    feedback: list[float] = []
+    goal = client.send_goal_async(RunExperiment.Goal(protocol="harmonic", params_json=json.dumps(params)),
+                                  feedback_callback=lambda fb: feedback.append(fb.feedback.progress))
     assert spin_until(executor, goal.done, timeout_s=EVENT_TIMEOUT_S) and goal.result().accepted
+    assert spin_until(executor, lambda: any(p > 0 for p in feedback), timeout_s=START_TIMEOUT_S), "it runs"
     return client, goal.result()
 
 
@@ -88,8 +77,6 @@ def test_plant_killed_mid_experiment_aborts_the_goal(procs, probe, ros_context) 
     assert probe.wait_for(lambda: len(probe.statuses) >= 50, START_TIMEOUT_S)
     _, handle = _send_goal(ros_context, probe.executor, {"freq_hz": 12.0, "amplitude_n": 0.1, "n_periods": 10000})
     result = handle.get_result_async()
-    n = len(probe.gaps)
-    assert probe.wait_for(lambda: len(probe.gaps) > n + 200), "the experiment runs"
     plant.kill()
     plant.wait()
     assert probe.wait_for(result.done), "the goal ended"
@@ -104,9 +91,7 @@ def test_experiment_node_killed_plant_times_out_waiting_for_force(procs, probe, 
     plant = procs.start("plant", *RIG, PEER_TIMEOUT, "duration_s:=600.0")
     assert probe.wait_for(lambda: len(probe.statuses) >= 50, START_TIMEOUT_S)
     _send_goal(ros_context, probe.executor, {"freq_hz": 12.0, "amplitude_n": 0.1, "n_periods": 10000})
-    n = len(probe.gaps)
-    assert probe.wait_for(lambda: len(probe.gaps) > n + 200), "the experiment runs (the plant waits for force)"
-    experiment.kill()
+    experiment.kill()  # mid-run: the plant waits for its force
     experiment.wait()
     event = probe.wait_for_event(PlantEvent.PEER_TIMEOUT)
     assert event is not None and "waiting for the force (experiment node)" in event.detail

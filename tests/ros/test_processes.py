@@ -110,15 +110,18 @@ def test_cli_controller_set_reports_rejection(rig) -> None:
 
 @pytest.mark.parametrize("processes", ["one", "separate"])
 def test_second_rig_on_the_domain_is_refused(realtime_rig, ros_context, processes) -> None:
-    # Refused by the probe (the first rig's claim heard at once) or, if this loaded machine
-    # discovers the first rig later than the probe listens, by the new plant itself: same words,
-    # exit status 3, and the first rig goes on. (60 s: a bound for a hang, not a timing.)
+    # Refused by the probe (the first rig's claim heard as discovery matches) or, when this loaded
+    # machine discovers the first rig later than the probe waits, by the new plant itself once it
+    # does: same words, exit status 3, and the first rig goes on levitating. A run long enough to
+    # outlast discovery (600 s, as a user's); 60 s bounds a hang, it is not a timing.
     assert _statuses(ros_context, 5), "the first rig did not come up"
-    cli = [sys.executable, "-m", "maglev_experiments.cli.main", "up", "--duration", "0.5", "--processes", processes]
+    cli = [sys.executable, "-m", "maglev_experiments.cli.main", "up", "--duration", "600", "--processes", processes]
     second = subprocess.run(cli, env=dict(os.environ), capture_output=True, text=True, timeout=60)
     assert second.returncode == 3, second.stderr
     assert "already runs on ROS_DOMAIN_ID" in second.stderr or "already holds this rig" in second.stderr
     assert all(p.poll() is None for p in realtime_rig), "the first rig keeps running"
+    later = _statuses(ros_context, 200)
+    assert max(abs(s.gap_error_m[0]) for s in later[-100:]) < 0.5e-3, "the first rig still levitates"
 
 
 def test_plant_refuses_a_rig_held_by_another(realtime_rig, ros_context, tmp_path) -> None:

@@ -13,9 +13,10 @@ bumplessly; a rejected change leaves the running law exactly as it was.
 Measurements and commands travel as pre-serialized CDR (see ``maglev_plant.wire``).
 
 Faults it reports (log once, ``controller_status.error``): a plant silent for ``peer_timeout_s``
-after it had been heard, and a second plant claiming the rig (``rig_claim``), during which it
-answers no sample (they would be two plants' samples mixed). A sample index that goes back with
-one plant on the rig is a restarted plant: the law restarts at rest.
+after it had been heard, and a second plant claiming the rig (``rig_claim``). It follows one sample
+sequence: a lower index while that sequence is alive is another plant's and is not answered (the
+later plant stops by itself); once the sequence has been silent for ``RESTART_SILENCE_S`` a lower
+index is a restarted plant, and the law restarts at rest.
 """
 
 from __future__ import annotations
@@ -46,6 +47,9 @@ from maglev_plant.wire import WireCodec, WireFormatError
 MODE_OF = {"current": CoilCommand.MODE_CURRENT, "voltage": CoilCommand.MODE_VOLTAGE}
 STRUCTURAL = ("model", "params", "rate_hz", "clip_command")
 STATUS_WIRE = WireCodec(ControllerStatus)
+#: A sample index that goes back is a restarted plant once the sequence being followed has been
+#: silent this long (s); before that it is another plant's, and ignored.
+RESTART_SILENCE_S = 0.5
 
 
 @dataclass(frozen=True)
@@ -144,6 +148,7 @@ class ControllerNode(Node):
             ro(description="A plant silent this long after it was heard is reported (log, status error), s",
                floating_point_range=[FloatingPointRange(from_value=0.01, to_value=3600.0)])).value)
         self._last_heard_s: float | None = None
+        self._last_sequence_s = 0.0  # when the sample sequence being followed last advanced
         self._plant_silent = False
         self.faults: list[str] = []
         self.pub_command = self.create_publisher(CoilCommand, "coil_command", DATA_QOS)
@@ -274,18 +279,22 @@ class ControllerNode(Node):
         if self._plant_silent:
             self._plant_silent = False
             self.get_logger().info(f"the plant is heard again at sample {k}")
-        if self.claims.conflict:
-            return  # two plants' samples: answering either would mix them (reported by _on_second_plant)
         if k == self._last_index and self._last_out is not None:
             self.pub_command.publish(self._last_out)  # lock-step re-send: answer again, do not step again
+            self._last_sequence_s = time.monotonic()
             return
         if k < self._last_index:
-            # One plant on the rig and its index went back: it restarted. Start the law at rest.
+            # An older index: a second plant (whose samples must not be mixed in: keep following the
+            # running sequence, the intruder stops on its own) or a plant that restarted, told apart
+            # by the running sequence falling silent (a live lock-step plant re-sends every 0.25 s).
+            if time.monotonic() - self._last_sequence_s < RESTART_SILENCE_S or self.claims.conflict:
+                return
             self.get_logger().warning(f"sample index went back from {self._last_index} to {k}: a restarted "
                                       "plant; the law starts again at rest")
             self.runtime = ControllerRuntime(self.active.controller)
             self.runtime_law = self.active.law
             self._last_command, self._last_out = None, None
+        self._last_sequence_s = time.monotonic()
         y = np.array(gap.gap_m + cur.current_a)
         if not np.isfinite(y).all():
             self.get_logger().error(f"sample {k}: non-finite measurement ignored")

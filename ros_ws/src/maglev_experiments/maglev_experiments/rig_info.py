@@ -26,6 +26,9 @@ from maglev_plant.models import load_model
 
 PLANT_PARAMETERS = ("model", "params", "rate_hz", "mode", "wait_for_force")
 POLL_S = 0.05
+#: A parameter service call gets this long to answer (s): a live node answers in ms; a slow,
+#: loaded machine in well under a second.
+CALL_TIMEOUT_S = 5.0
 
 
 @dataclass(frozen=True)
@@ -100,9 +103,23 @@ async def wait_ready(node: Node, client: AsyncParameterClient, target: str, time
         await sleep(node, POLL_S)
 
 
-async def get_values(client: AsyncParameterClient, target: str, names: list[str]) -> dict[str, Any]:
-    """``{name: value}`` of ``target``'s parameters; a missing one is a GraphError naming it."""
-    response = await client.get_parameters(names)
+async def answer(node: Node, future: Any, target: str, what: str, timeout_s: float = CALL_TIMEOUT_S) -> Any:
+    """The result of a service call ``future`` to ``target``, or GraphError after ``timeout_s``:
+    a peer that dies during the call never answers, and nothing here may wait forever."""
+    deadline = time.monotonic() + timeout_s
+    while not future.done():
+        if time.monotonic() > deadline:
+            raise GraphError(f"{target} did not answer {what} within {timeout_s:g} s (did it stop?)")
+        await sleep(node, POLL_S)
+    return future.result()
+
+
+async def get_values(client: AsyncParameterClient, target: str, names: list[str], *,
+                     node: Node | None = None) -> dict[str, Any]:
+    """``{name: value}`` of ``target``'s parameters; a missing one is a GraphError naming it (with
+    ``node``, a peer that does not answer within CALL_TIMEOUT_S is one too)."""
+    future = client.get_parameters(names)
+    response = await (answer(node, future, target, "get_parameters") if node is not None else future)
     values = [parameter_value_to_python(v) for v in response.values]
     out = dict(zip(names, values, strict=True))
     missing = [n for n, v in out.items() if v is None]
@@ -117,12 +134,12 @@ async def set_value(client: AsyncParameterClient, name: str, value: Any, *, node
     ``timeout_s`` (a peer that died never answers): ``(False, "no answer ...")`` then."""
     future = client.set_parameters([Parameter(name, value=value)])
     if node is not None:
-        deadline = time.monotonic() + timeout_s
-        while not future.done():
-            if time.monotonic() > deadline:
-                return False, f"no answer within {timeout_s:g} s"
-            await sleep(node, POLL_S)
-    response = await future
+        try:
+            response = await answer(node, future, "the node", "set_parameters", timeout_s)
+        except GraphError:
+            return False, f"no answer within {timeout_s:g} s"
+    else:
+        response = await future
     result = response.results[0]
     return bool(result.successful), str(result.reason)
 
@@ -159,12 +176,13 @@ async def read_rig(
         if target not in clients:
             clients[target] = AsyncParameterClient(node, target)
         await wait_ready(node, clients[target], target, timeout_s)
-    plant = await get_values(clients[plant_path], plant_path, list(PLANT_PARAMETERS))
-    ctrl = await get_values(clients[ctrl_path], ctrl_path, ["controller", "setpoint_gap_m"])
+    plant = await get_values(clients[plant_path], plant_path, list(PLANT_PARAMETERS), node=node)
+    ctrl = await get_values(clients[ctrl_path], ctrl_path, ["controller", "setpoint_gap_m"], node=node)
     law = str(ctrl["controller"])
-    listed = await clients[ctrl_path].list_parameters(prefixes=[law], depth=0)
+    listed = await answer(node, clients[ctrl_path].list_parameters(prefixes=[law], depth=0), ctrl_path,
+                          "list_parameters")
     gain_names = sorted(n for n in listed.result.names if n.startswith(f"{law}."))
-    gains = await get_values(clients[ctrl_path], ctrl_path, gain_names) if gain_names else {}
+    gains = await get_values(clients[ctrl_path], ctrl_path, gain_names, node=node) if gain_names else {}
     model = load_model(str(plant["model"]), str(plant["params"]) or None)
     return RigInfo(
         plant_node=plant_path,

@@ -34,6 +34,7 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from maglev_interfaces.msg import CoilCommand, CoilCurrent, ExternalForce, GapMeasurement, PlantEvent, PlantState
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -64,6 +65,8 @@ EVENT_MSG_KIND = {
 # Lock-step re-sends the pending sample when no command came for this long (a first
 # message can be lost while discovery completes on one side only).
 RESEND_PERIOD_S = 0.25
+#: At teardown, wait at most this long for subscribers to acknowledge the last events and samples, s.
+FLUSH_ON_EXIT_S = 0.3
 #: /diagnostics is published this often, s (the ROS convention is about 1 Hz).
 DIAGNOSTICS_PERIOD_S = 1.0
 #: A realtime timer fires at the sample rate up to this rate; above it, it fires at this rate and
@@ -325,6 +328,16 @@ class PlantNode(Node):
             self.get_logger().error(f"sample {self.sim.index}: {detail}")
         elif kind != PlantEvent.SATURATION:
             self.get_logger().warning(f"sample {self.sim.index}: {detail}")
+
+    def destroy_node(self) -> None:
+        # Let subscribers take what was just published (the event of a fault that ends the run,
+        # the last samples) before the writers go: bounded, a dead reader never acknowledges.
+        deadline = time.monotonic() + FLUSH_ON_EXIT_S
+        for pub in (self.pub_event, self.pub_gap):
+            left = deadline - time.monotonic()
+            if left > 0:
+                pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
+        super().destroy_node()
 
     # -- diagnostics ---------------------------------------------------------------------------
     def realtime_report(self) -> dict[str, object] | None:

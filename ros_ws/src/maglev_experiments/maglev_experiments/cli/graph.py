@@ -63,19 +63,22 @@ def _busy_message(holder: str) -> str:
             "(stop it, or start this one with another ROS_DOMAIN_ID)")
 
 
-def refuse_if_a_plant_runs(listen_s: float = 1.5) -> None:
+def refuse_if_a_plant_runs(min_s: float = 1.5, settle_s: float = 0.5, max_s: float = 6.0) -> None:
     """RigBusyError if a live plant holds the rig's claim on this domain (``rig_claim``, transient-local).
 
-    A fast path, not the guarantee: a live plant's claim arrives as soon as discovery matches this
-    probe with it, so a busy domain answers at once and an empty one costs ``listen_s``. When a
-    loaded machine discovers the plant later than that, the plant this command starts hears the
-    older claim itself and refuses within a claim period (:mod:`maglev_plant.rig_claim`), with
-    the same message and exit status.
+    A fast path, not the guarantee. It waits on discovery: until a claim arrives (busy), or the
+    domain has been listened to for ``min_s`` and nothing new was discovered for ``settle_s``
+    (then free); a claim writer that is discovered but sends nothing within the claim lease is a
+    dead plant's. So a busy domain answers as soon as discovery matches, and a loaded machine whose
+    discovery is still turning up nodes is waited for, up to ``max_s``. If the plant is discovered
+    later still, the plant this command starts hears the older claim itself and refuses within a
+    claim period (:mod:`maglev_plant.rig_claim`), with the same message and exit status.
     """
     import rclpy
     from rclpy.context import Context
 
-    from maglev_plant.rig_claim_ros import ClaimWatcher
+    from maglev_plant.rig_claim import LEASE_S
+    from maglev_plant.rig_claim_ros import CLAIM_TOPIC, ClaimWatcher
     from maglev_plant.ros_spin import make_executor, spin_until
 
     context = Context()
@@ -85,7 +88,23 @@ def refuse_if_a_plant_runs(listen_s: float = 1.5) -> None:
         watcher = ClaimWatcher(node, lambda _keeper, _intruder: None)
         executor = make_executor(context)
         executor.add_node(node)
-        spin_until(executor, lambda: bool(watcher.live_claims()), timeout_s=listen_s)
+        started = time.monotonic()
+        state = {"seen": None, "changed": started, "writer_since": None}
+
+        def settled() -> bool:
+            if watcher.live_claims():
+                return True
+            now = time.monotonic()
+            seen = (frozenset(node.get_node_names_and_namespaces()), node.count_publishers(CLAIM_TOPIC))
+            if seen != state["seen"]:
+                state["seen"], state["changed"] = seen, now
+            if seen[1] > 0:  # a claim writer is known: its claim follows at once unless it is dead
+                state["writer_since"] = state["writer_since"] or now
+                if now - state["writer_since"] < LEASE_S:
+                    return False
+            return now - started >= min_s and now - state["changed"] >= settle_s
+
+        spin_until(executor, settled, timeout_s=max_s)
         live = watcher.live_claims()
         if live:
             raise RigBusyError(_busy_message(live[0].describe()))
