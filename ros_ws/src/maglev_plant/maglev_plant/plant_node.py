@@ -333,9 +333,9 @@ class PlantNode(Node):
         # Let subscribers take what was just published (the event of a fault that ends the run,
         # the last samples) before the writers go: bounded, a dead reader never acknowledges.
         deadline = time.monotonic() + FLUSH_ON_EXIT_S
-        for pub in (self.pub_event, self.pub_gap):
+        for pub in (getattr(self, "pub_event", None), getattr(self, "pub_gap", None)):  # (a failed __init__)
             left = deadline - time.monotonic()
-            if left > 0:
+            if pub is not None and left > 0:
                 pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
         super().destroy_node()
 
