@@ -101,6 +101,8 @@ def test_experiment_node_and_recorder(procs, probe, tmp_path) -> None:
     procs.start("plant", *LOCKSTEP_RIG)
     assert probe.wait_for(lambda: len(probe.statuses) >= 50, START_TIMEOUT_S)
     assert probe.wait_for(lambda: probe.node.count_subscribers("/gap") >= 4), "recorder and experiment subscribed"
+    n = len(probe.gaps)
+    assert probe.wait_for(lambda: len(probe.gaps) >= n + 500), "samples flow to every subscriber"
     _assert_clean_stop(procs, experiment, signal.SIGINT)
     _assert_clean_stop(procs, recorder, signal.SIGTERM)
     report = procs.stdout_json(recorder)

@@ -23,7 +23,7 @@ from maglev_control.controller_node import ControllerNode
 from maglev_plant import process
 from maglev_plant.errors import ParameterError
 from maglev_plant.plant_node import DATA_QOS, GAP_WIRE, PlantNode
-from maglev_plant.ros_spin import make_executor, spin_until
+from maglev_plant.ros_spin import close_graph, make_executor, spin_until
 
 IN_PROCESS_PEER_TIMEOUT_S = 1e9
 
@@ -201,9 +201,7 @@ def _run_graph(
                    timeout_s=2.0)
         realtime = plant.realtime_report()
         events = [str(e) for e in controller.log_lines]
-        executor.shutdown()
-        for node in nodes:
-            node.destroy_node()
+        close_graph(executor, nodes)
         idx = np.asarray(trace.index if trace else [], dtype=np.int64)
         gap = np.asarray(trace.gap, dtype=float) if trace and trace.gap else np.zeros((0, 1))
         return GraphRun(idx, gap, applied, end - started, plant.sim.index, plant.faulted, events,

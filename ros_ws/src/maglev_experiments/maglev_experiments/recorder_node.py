@@ -210,9 +210,13 @@ class RecorderNode(Node):
             self.report = self.recorder.close()
         return self.report
 
-    def destroy_node(self) -> None:
+    def on_exit(self) -> None:
+        """Close the bag (what :func:`maglev_plant.ros_spin.close_graph` calls before teardown)."""
         if getattr(self, "recorder", None) is not None:  # the constructor may have failed before the bag opened
             self.close()
+
+    def destroy_node(self) -> None:
+        self.on_exit()
         super().destroy_node()
 
 

@@ -34,7 +34,7 @@ from maglev_experiments.graph import GraphOptions, build_rig
 from maglev_experiments.protocols import ProtocolError, protocol_from_dict
 from maglev_experiments.recorder_node import RecorderNode, report_dict
 from maglev_plant import process
-from maglev_plant.ros_spin import make_executor, spin_until
+from maglev_plant.ros_spin import close_graph, make_executor, spin_until
 
 Attach = Literal["auto", "never", "always"]
 QUIET_LOGGERS = (
@@ -286,9 +286,7 @@ def _run_session(goals: Sequence[Goal], bag_dir: Path | str, opts: SessionOption
         report = report_dict(recorder.close())
         return SessionResult(outcomes, recorder.path, report, attached, time.perf_counter() - started)
     finally:
-        executor.shutdown()
-        for node in reversed(nodes):
-            node.destroy_node()
+        close_graph(executor, list(reversed(nodes)))
         context.try_shutdown()
 
 

@@ -330,14 +330,17 @@ class PlantNode(Node):
             self.get_logger().warning(f"sample {self.sim.index}: {detail}")
 
     def destroy_node(self) -> None:
-        # Let subscribers take what was just published (the event of a fault that ends the run,
-        # the last samples) before the writers go: bounded, a dead reader never acknowledges.
+        self.on_exit()
+        super().destroy_node()
+
+    def on_exit(self) -> None:
+        """Let subscribers take what was just published (the event of a fault that ends the run,
+        the last samples) before the writers go: bounded, a dead reader never acknowledges."""
         deadline = time.monotonic() + FLUSH_ON_EXIT_S
         for pub in (getattr(self, "pub_event", None), getattr(self, "pub_gap", None)):  # (a failed __init__)
             left = deadline - time.monotonic()
             if pub is not None and left > 0:
                 pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
-        super().destroy_node()
 
     # -- diagnostics ---------------------------------------------------------------------------
     def realtime_report(self) -> dict[str, object] | None:

@@ -62,6 +62,38 @@ def spin_until(
     return done()
 
 
+def close_graph(executor: Executor | None, nodes: Sequence[Node], *, timeout_s: float = 0.5,
+                keep_participant: bool = False) -> None:
+    """Tear down: take every node off the executor, shut the executor down, then destroy the nodes.
+
+    In that order: a node destroyed while still attached wakes its executor from ``destroy_node``.
+    A node's optional ``on_exit()`` runs first (the plant flushes its last events, the recorder
+    closes its bag). ``keep_participant`` (a process about to ``os._exit``): destroy every
+    publisher, subscription, service, client and timer -- so peers unmatch them at once and stop
+    sending -- but not the node itself, whose last ``rcl_node_fini`` deletes the DDS participant:
+    that deletion crashed (SIGSEGV in ``destroy_when_not_in_use``, 2 of 8 stops of a controller
+    whose plant had been SIGKILLed), and an exiting process loses nothing by skipping it.
+    """
+    for node in nodes:
+        if node.executor is not None:
+            node.executor = None  # (rclpy's setter removes it from the executor)
+    if executor is not None:
+        executor.shutdown(timeout_sec=timeout_s)
+    for node in nodes:
+        on_exit = getattr(node, "on_exit", None)
+        if on_exit is not None:
+            on_exit()
+        if not keep_participant:
+            node.destroy_node()
+            continue
+        for entities, destroy in ((node.publishers, node.destroy_publisher),
+                                  (node.subscriptions, node.destroy_subscription),
+                                  (node.clients, node.destroy_client), (node.services, node.destroy_service),
+                                  (node.timers, node.destroy_timer)):
+            for entity in list(entities):
+                destroy(entity)
+
+
 #: Errors that mean "the user gave bad input" at a node's start: one line, exit status 2.
 def _bad_input_errors() -> tuple[type[BaseException], ...]:
     from rclpy.exceptions import NameValidationException, ParameterException
@@ -91,6 +123,7 @@ def run_node_process(
     stop = process.install(label=label)
     errors = (*_bad_input_errors(), *bad_input)
     nodes: list[Node] = []
+    executor: Executor | None = None
     try:
         # A stop signal during start-up unwinds it (KeyboardInterrupt, when the entry point asked
         # for that); while spinning it only sets the flag the spin loop looks at.
@@ -114,16 +147,13 @@ def run_node_process(
             except (KeyboardInterrupt, ExternalShutdownException):
                 pass
             stop.arm_watchdog()  # a stop of our own (done) is bounded too
-            executor.shutdown(timeout_sec=0.5)
     except (KeyboardInterrupt, SystemError):
         # SystemError: a KeyboardInterrupt raised inside a C extension's callback during start-up
         if not stop.requested:
             raise
     finally:
         stop.raise_in_main = False
-        for node in nodes:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        close_graph(executor, nodes, keep_participant=True)
     if after is not None:
         after()
     process.exit_now(stop.exit_code(exit_code()))
