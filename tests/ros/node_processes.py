@@ -30,6 +30,9 @@ START_TIMEOUT_S = 60.0
 #: Any other event the tests wait for.
 EVENT_TIMEOUT_S = 30.0
 
+#: A lock-step ball rig at 1 kHz (parameters of both plant and controller).
+LOCKSTEP_RIG = ("model:=ball_inoue", "rate_hz:=1000.0")
+
 EXECUTABLES = {
     "plant": ("maglev_plant", "plant"),
     "controller": ("maglev_control", "controller"),
@@ -77,6 +80,16 @@ class Processes:
             if p.poll() is None:
                 p.kill()
             p.wait()
+
+
+def rig_whose_controller_was_killed(procs: Processes, probe: Probe, *plant_params: str) -> subprocess.Popen:
+    """A lock-step rig that ran 50 samples, then its controller SIGKILLed; returns the plant."""
+    ctrl = procs.start("controller", *LOCKSTEP_RIG)
+    plant = procs.start("plant", *LOCKSTEP_RIG, *plant_params)
+    assert probe.wait_for(lambda: len(probe.statuses) >= 50, START_TIMEOUT_S), "the lock-step loop did not run"
+    ctrl.kill()
+    ctrl.wait()
+    return plant
 
 
 def stacks_of(pid: int) -> str:

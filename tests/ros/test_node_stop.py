@@ -3,7 +3,7 @@
 States: realtime and behind schedule, lock-step waiting for a peer, after a contact, beside a
 second plant on the domain, with its peer killed; the controller, the experiment node and the
 recorder. Each test waits for the state to be reached (a message, an event, an exit), sends the
-signal, and asserts exit status 0 within the deadline (the watchdog would exit 124 after
+signal, and asserts exit status 0 within the deadline (the watchdog would exit 1 after
 STOP_GRACE_S, so status 0 proves the clean stop itself was in time).
 """
 
@@ -18,11 +18,9 @@ import sys
 import pytest
 from diagnostic_msgs.msg import DiagnosticStatus
 from maglev_interfaces.msg import PlantEvent
-from node_processes import START_TIMEOUT_S, Processes, stop_and_time
+from node_processes import LOCKSTEP_RIG, START_TIMEOUT_S, Processes, rig_whose_controller_was_killed, stop_and_time
 
 from maglev_plant.process import STOP_DEADLINE_S
-
-LOCKSTEP_RIG = ("model:=ball_inoue", "rate_hz:=1000.0")
 
 
 def _assert_clean_stop(procs: Processes, proc, signum: int) -> None:
@@ -73,11 +71,7 @@ def test_second_plant_stops_itself_and_the_first_stops_on_a_signal(procs, probe)
 
 
 def test_plant_whose_controller_was_killed(procs, probe) -> None:
-    ctrl = procs.start("controller", *LOCKSTEP_RIG)
-    plant = procs.start("plant", *LOCKSTEP_RIG, "peer_timeout_s:=60.0")
-    assert probe.wait_for(lambda: len(probe.statuses) >= 50, START_TIMEOUT_S), "the lock-step loop did not run"
-    ctrl.kill()
-    ctrl.wait()
+    plant = rig_whose_controller_was_killed(procs, probe, "peer_timeout_s:=60.0")
     _assert_clean_stop(procs, plant, signal.SIGINT)
 
 
@@ -96,13 +90,14 @@ def test_controller_running_and_after_its_plant_died(procs, probe, signum) -> No
 
 def test_experiment_node_and_recorder(procs, probe, tmp_path) -> None:
     experiment = procs.start("experiment")
-    recorder = procs.start("recorder", f"bag_dir:={tmp_path / 'bag'}")
+    recorder = procs.start("recorder", f"bag_dir:={tmp_path / 'bag'}",
+                           args=("--ros-args", "--log-level", "maglev_recorder:=info"))
     procs.start("controller", *LOCKSTEP_RIG)
     procs.start("plant", *LOCKSTEP_RIG)
     assert probe.wait_for(lambda: len(probe.statuses) >= 50, START_TIMEOUT_S)
-    assert probe.wait_for(lambda: probe.node.count_subscribers("/gap") >= 4), "recorder and experiment subscribed"
-    n = len(probe.gaps)
-    assert probe.wait_for(lambda: len(probe.gaps) >= n + 500), "samples flow to every subscriber"
+    # The recorder says when /gap reached it (the graph listing its subscription is not that: the
+    # plant's writer may not have matched it yet).
+    assert probe.wait_for(lambda: "recording /gap" in procs.stderr(recorder)), "the recorder hears /gap"
     _assert_clean_stop(procs, experiment, signal.SIGINT)
     _assert_clean_stop(procs, recorder, signal.SIGTERM)
     report = procs.stdout_json(recorder)

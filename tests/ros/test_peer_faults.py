@@ -12,19 +12,15 @@ import json
 import rclpy
 from maglev_interfaces.action import RunExperiment
 from maglev_interfaces.msg import PlantEvent
-from node_processes import EVENT_TIMEOUT_S, START_TIMEOUT_S, cpu_seconds
+from node_processes import EVENT_TIMEOUT_S, LOCKSTEP_RIG, START_TIMEOUT_S, cpu_seconds, rig_whose_controller_was_killed
 from rclpy.action import ActionClient
 
-RIG = ("model:=ball_inoue", "rate_hz:=1000.0")
+RIG = LOCKSTEP_RIG
 PEER_TIMEOUT = "peer_timeout_s:=1.0"
 
 
 def test_controller_killed_plant_with_duration_exits_with_the_fault(procs, probe) -> None:
-    ctrl = procs.start("controller", *RIG)
-    plant = procs.start("plant", *RIG, PEER_TIMEOUT, "duration_s:=600.0")
-    assert probe.wait_for(lambda: len(probe.statuses) >= 50, START_TIMEOUT_S)
-    ctrl.kill()
-    ctrl.wait()
+    plant = rig_whose_controller_was_killed(procs, probe, PEER_TIMEOUT, "duration_s:=600.0")
     event = probe.wait_for_event(PlantEvent.PEER_TIMEOUT)
     assert event is not None and "waiting for the coil_command (controller)" in event.detail
     assert probe.wait_for_exit(plant) == 3
@@ -32,11 +28,7 @@ def test_controller_killed_plant_with_duration_exits_with_the_fault(procs, probe
 
 
 def test_controller_killed_plant_without_duration_waits_idle(procs, probe) -> None:
-    ctrl = procs.start("controller", *RIG)
-    plant = procs.start("plant", *RIG, PEER_TIMEOUT, "publish_clock:=false")
-    assert probe.wait_for(lambda: len(probe.statuses) >= 50, START_TIMEOUT_S)
-    ctrl.kill()
-    ctrl.wait()
+    plant = rig_whose_controller_was_killed(procs, probe, PEER_TIMEOUT, "publish_clock:=false")
     assert probe.wait_for_event(PlantEvent.PEER_TIMEOUT) is not None
     # Waiting: a re-send every 0.25 s and nothing else. Measured over the next 40 re-sends.
     before, at = cpu_seconds(plant.pid), len(probe.gaps)
@@ -54,28 +46,35 @@ def test_controller_killed_plant_without_duration_waits_idle(procs, probe) -> No
     assert probe.wait_for(lambda: len(probe.gaps) >= n + 100), "lock-step resumed"
 
 
-def _send_goal(ros_context, executor, params: dict) -> tuple[ActionClient, object]:
+def _goal_client(ros_context, executor) -> ActionClient:
+    """An action client made before the experiment node starts: the node then learns of it in its
+    first discovery. (Made after, the node may not yet have matched its response reader when the goal
+    arrives, and rmw_fastrtps drops the response: the goal never completes, seen on a loaded machine.)"""
+    node = rclpy.create_node("test_action_client", context=ros_context)
+    executor.add_node(node)
+    return ActionClient(node, RunExperiment, "run_experiment")
+
+
+def _send_goal(client: ActionClient, executor, params: dict) -> object:
     """Send a harmonic goal and wait until it runs (its feedback reports progress)."""
     from maglev_plant.ros_spin import spin_until
 
-    node = rclpy.create_node("test_action_client", context=ros_context)
-    executor.add_node(node)
-    client = ActionClient(node, RunExperiment, "run_experiment")
     assert spin_until(executor, client.server_is_ready, timeout_s=START_TIMEOUT_S)
     feedback: list[float] = []
     goal = client.send_goal_async(RunExperiment.Goal(protocol="harmonic", params_json=json.dumps(params)),
                                   feedback_callback=lambda fb: feedback.append(fb.feedback.progress))
     assert spin_until(executor, goal.done, timeout_s=EVENT_TIMEOUT_S) and goal.result().accepted
     assert spin_until(executor, lambda: any(p > 0 for p in feedback), timeout_s=START_TIMEOUT_S), "it runs"
-    return client, goal.result()
+    return goal.result()
 
 
 def test_plant_killed_mid_experiment_aborts_the_goal(procs, probe, ros_context) -> None:
+    client = _goal_client(ros_context, probe.executor)
     experiment = procs.start("experiment", PEER_TIMEOUT)
     procs.start("controller", *RIG)
     plant = procs.start("plant", *RIG)
     assert probe.wait_for(lambda: len(probe.statuses) >= 50, START_TIMEOUT_S)
-    _, handle = _send_goal(ros_context, probe.executor, {"freq_hz": 12.0, "amplitude_n": 0.1, "n_periods": 10000})
+    handle = _send_goal(client, probe.executor, {"freq_hz": 12.0, "amplitude_n": 0.1, "n_periods": 10000})
     result = handle.get_result_async()
     plant.kill()
     plant.wait()
@@ -86,11 +85,12 @@ def test_plant_killed_mid_experiment_aborts_the_goal(procs, probe, ros_context) 
 
 
 def test_experiment_node_killed_plant_times_out_waiting_for_force(procs, probe, ros_context) -> None:
+    client = _goal_client(ros_context, probe.executor)
     experiment = procs.start("experiment")
     procs.start("controller", *RIG)
     plant = procs.start("plant", *RIG, PEER_TIMEOUT, "duration_s:=600.0")
     assert probe.wait_for(lambda: len(probe.statuses) >= 50, START_TIMEOUT_S)
-    _send_goal(ros_context, probe.executor, {"freq_hz": 12.0, "amplitude_n": 0.1, "n_periods": 10000})
+    _send_goal(client, probe.executor, {"freq_hz": 12.0, "amplitude_n": 0.1, "n_periods": 10000})
     experiment.kill()  # mid-run: the plant waits for its force
     experiment.wait()
     event = probe.wait_for_event(PlantEvent.PEER_TIMEOUT)

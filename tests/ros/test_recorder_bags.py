@@ -89,3 +89,31 @@ def test_existing_bag_is_refused_with_its_path(ros_context, tmp_path) -> None:
     with pytest.raises(BagFormatError, match=r"taken.*exists already"):
         RecorderNode(bag_dir=tmp_path / "taken", context=ros_context)
     ros_context.try_shutdown()  # destroys the half-built node: must not raise (it used to hide the error)
+
+
+def test_recorder_logs_each_topic_once_when_its_first_message_arrives(ros_context, tmp_path) -> None:
+    import rclpy
+    from maglev_interfaces.msg import GapMeasurement
+
+    from maglev_experiments.recorder_node import RecorderNode
+    from maglev_plant.plant_node import DATA_QOS
+    from maglev_plant.ros_spin import close_graph, make_executor, spin_until
+
+    recorder = RecorderNode(bag_dir=tmp_path / "bag", context=ros_context,
+                            parameter_overrides=[rclpy.parameter.Parameter("discover", value=False)])
+    talker = rclpy.create_node("talker", context=ros_context)
+    pub = talker.create_publisher(GapMeasurement, "gap", DATA_QOS)
+    executor = make_executor(ros_context)
+    for node in (recorder, talker):
+        executor.add_node(node)
+    try:
+        assert recorder.log_heard_topics() == [], "nothing heard yet"
+        assert spin_until(executor, lambda: recorder.matched(["gap"]), timeout_s=30.0)
+        pub.publish(GapMeasurement(sample_index=0, gap_m=[5e-3]))
+        assert spin_until(executor, lambda: recorder.recorder.accounts()["/gap"].received == 1, timeout_s=30.0)
+        assert recorder.log_heard_topics() == ["/gap"]
+        pub.publish(GapMeasurement(sample_index=1, gap_m=[5e-3]))
+        assert spin_until(executor, lambda: recorder.recorder.accounts()["/gap"].received == 2, timeout_s=30.0)
+        assert recorder.log_heard_topics() == [], "once per topic"
+    finally:
+        close_graph(executor, [recorder, talker])

@@ -62,3 +62,11 @@ def check(argv: Sequence[str], names: Sequence[str], capsys, *, code: int = 2) -
     else:
         assert result.out == ""
     return line
+
+
+def every_case(cases: dict[str, list[tuple[list[str], list[str]]]]) -> list:
+    """The ``(argv, names)`` pairs of a ``{command: cases}`` table as pytest params, one list for
+    one test over every command of a file (ids: the argv)."""
+    import pytest
+
+    return [pytest.param(argv, names, id=" ".join(argv)) for table in cases.values() for argv, names in table]

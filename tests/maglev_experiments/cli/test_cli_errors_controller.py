@@ -7,7 +7,7 @@ ParamClientError used to reach the user as a traceback.
 from __future__ import annotations
 
 import pytest
-from cli_error_helpers import check
+from cli_error_helpers import check, every_case
 
 NODE = "/maglev_cli_test_no_such_node"  # a name no rig uses, so a rig on this domain cannot interfere
 FAST = ["--timeout", "0.2"]
@@ -43,28 +43,8 @@ CASES = {
 }
 
 
-@pytest.mark.parametrize(("argv", "names"), CASES["controller set"], ids=" ".join)
-def test_controller_set_refuses(argv, names, capfd):
-    check(argv, names, capfd)
-
-
-@pytest.mark.parametrize(("argv", "names"), CASES["controller get"], ids=" ".join)
-def test_controller_get_refuses(argv, names, capfd):
-    check(argv, names, capfd)
-
-
-@pytest.mark.parametrize(("argv", "names"), CASES["param set"], ids=" ".join)
-def test_param_set_refuses(argv, names, capfd):
-    check(argv, names, capfd)
-
-
-@pytest.mark.parametrize(("argv", "names"), CASES["param get"], ids=" ".join)
-def test_param_get_refuses(argv, names, capfd):
-    check(argv, names, capfd)
-
-
-@pytest.mark.parametrize(("argv", "names"), CASES["param list"], ids=" ".join)
-def test_param_list_refuses(argv, names, capfd):
+@pytest.mark.parametrize(("argv", "names"), every_case(CASES))
+def test_refuses(argv, names, capfd):
     check(argv, names, capfd)
 
 

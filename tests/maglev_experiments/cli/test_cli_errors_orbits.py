@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import pytest
-from cli_error_helpers import check
+from cli_error_helpers import check, every_case
 
 RC = ["orbits", "response-curve", "ball_inoue"]
 DG = ["orbits", "diagram", "ball_inoue"]
@@ -49,16 +49,6 @@ CASES = {
 }
 
 
-@pytest.mark.parametrize(("argv", "names"), CASES["orbits response-curve"], ids=" ".join)
-def test_orbits_response_curve_refuses(argv, names, capsys):
-    check(argv, names, capsys)
-
-
-@pytest.mark.parametrize(("argv", "names"), CASES["orbits diagram"], ids=" ".join)
-def test_orbits_diagram_refuses(argv, names, capsys):
-    check(argv, names, capsys)
-
-
-@pytest.mark.parametrize(("argv", "names"), CASES["orbits stability-limit"], ids=" ".join)
-def test_orbits_stability_limit_refuses(argv, names, capsys):
+@pytest.mark.parametrize(("argv", "names"), every_case(CASES))
+def test_refuses(argv, names, capsys):
     check(argv, names, capsys)

@@ -76,7 +76,8 @@ class RecorderNode(Node):
     """Record the graph into ``bag_dir`` (parameter, or the keyword for in-process use).
 
     Parameters (ROS): ``bag_dir``, ``graph_topics`` (subscribe ``GRAPH_TOPICS`` at start),
-    ``discover``, ``discovery_period_s``, ``exclude`` (topic names), ``depth``,
+    ``discover``, ``discovery_period_s`` (also how often it logs "recording <topic>" for each topic
+    heard for the first time), ``exclude`` (topic names), ``depth``,
     ``chunk_size_bytes``, ``flush_period_s``.
     """
 
@@ -110,8 +111,8 @@ class RecorderNode(Node):
         if graph:
             for topic, cls in GRAPH_TOPICS.items():
                 self.subscribe(self.resolve_topic_name(topic), msgtype_of(cls), cls)
-        if self.discover:
-            self.create_timer(period, self.discover_topics)
+        self._heard: set[str] = set()  # topics whose first message was logged
+        self.create_timer(period, self._on_period)
 
     def _declare(self, name: str, default: Any, description: str) -> Any:
         return self.declare_parameter(name, default, ParameterDescriptor(description=description)).value
@@ -146,6 +147,21 @@ class RecorderNode(Node):
         if topic == self._step_topic:
             return lambda data: (receive(topic, msgtype, data, now()), self._on_step(data))
         return lambda data: receive(topic, msgtype, data, now())
+
+    def _on_period(self) -> None:
+        if self.discover:
+            self.discover_topics()
+        self.log_heard_topics()
+
+    def log_heard_topics(self) -> list[str]:
+        """Log (info, once per topic) each topic that has begun to be recorded; returns those new.
+        Looked at from the discovery timer, never from the per-message path: a user (and a test)
+        learns that the recording has begun without a cost per sample."""
+        new = sorted(t for t, a in self.recorder.accounts().items() if a.received > 0 and t not in self._heard)
+        for topic in new:
+            self._heard.add(topic)
+            self.get_logger().info(f"recording {topic}")
+        return new
 
     def discover_topics(self) -> list[str]:
         """Subscribe every new, visible topic of a known type; returns the names added."""

@@ -19,13 +19,20 @@ at once. The watchdog is faulthandler's C timer thread, which needs no GIL (a te
 code that holds it cannot stop it), and it is armed twice over: by the Python handler, and by a
 thread woken through the signal wakeup fd, which Python's C-level handler writes even while the
 main thread is blocked in C and cannot run the Python handler. After a clean teardown the process
-ends with ``os._exit`` once its output is flushed: nothing of ours is left to finalise, and DDS
-has already been told we left.
+ends with ``os._exit`` once its output is flushed: nothing of ours is left to finalise.
+
+The last step of a node process's stop, destroying its DDS endpoints so that peers unmatch them at
+once, runs in Fast DDS alone and can deadlock there (seen once in CI: ``destroy_service`` still
+blocked 1.2 s after SIGINT while the peer process tore down at the same moment; eProsima/Fast-DDS
+issue 6193 describes the same on simultaneous stops). By then the stop is already clean (bag
+closed, report printed), so that step runs under :func:`exit_after`: a C timer that ends the
+process with its real exit status when the step's budget is spent, whatever the main thread holds.
 """
 
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import faulthandler
 import os
 import signal
@@ -40,6 +47,8 @@ STOP_DEADLINE_S = 2.0
 #: The clean stop gets this long before the watchdog ends the process (s): the rest of the
 #: deadline is margin for a loaded machine.
 STOP_GRACE_S = 1.2
+#: Longest the courtesy release of DDS endpoints may take at the end of a clean stop (s).
+RELEASE_BUDGET_S = 0.5
 #: Exit status of a process whose clean stop overran the grace time (faulthandler's ``_exit(1)``).
 EXIT_STOP_TIMEOUT = 1
 #: Exit status of a node that stopped because of a fault (peer timeout, second plant, ...).
@@ -168,12 +177,75 @@ def reassert_handlers() -> None:
 
 def exit_now(code: int) -> None:
     """End the process with ``code`` after flushing our output, skipping interpreter finalisation."""
+    _flush_streams()
+    os._exit(code)
+
+
+class _Timespec(ctypes.Structure):
+    _fields_ = [("tv_sec", ctypes.c_long), ("tv_nsec", ctypes.c_long)]
+
+
+class _Itimerspec(ctypes.Structure):
+    _fields_ = [("it_interval", _Timespec), ("it_value", _Timespec)]
+
+
+class _Sigevent(ctypes.Structure):
+    """glibc's ``struct sigevent`` (64 bytes) with its SIGEV_THREAD members."""
+
+    _fields_ = [("sigev_value", ctypes.c_void_p), ("sigev_signo", ctypes.c_int), ("sigev_notify", ctypes.c_int),
+                ("sigev_notify_function", ctypes.c_void_p), ("sigev_notify_attributes", ctypes.c_void_p),
+                ("_pad", ctypes.c_int * 8)]
+
+
+_SIGEV_THREAD = 2
+_CLOCK_MONOTONIC = 1
+_exit_timers: list[ctypes.c_void_p] = []  # keep the timer ids alive with the process
+
+
+def exit_after(delay_s: float, code: int) -> bool:
+    """End the process with status ``code`` ``delay_s`` from now, even if the main thread is then
+    stuck in C code holding the GIL; False where this is unavailable (not glibc/Linux).
+
+    A POSIX timer with SIGEV_THREAD: on expiry glibc starts a thread that calls ``_exit`` with the
+    timer's value as its argument (``union sigval`` is passed like an int in the first argument
+    register on x86-64 and aarch64). No Python, no GIL, no code of ours runs in that thread.
+    """
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        event = _Sigevent(sigev_value=code, sigev_notify=_SIGEV_THREAD,
+                          sigev_notify_function=ctypes.cast(libc._exit, ctypes.c_void_p).value)
+        timer = ctypes.c_void_p()
+        if libc.timer_create(_CLOCK_MONOTONIC, ctypes.byref(event), ctypes.byref(timer)) != 0:
+            return False
+        seconds = max(delay_s, 1e-3)
+        spec = _Itimerspec(it_value=_Timespec(int(seconds), int((seconds % 1.0) * 1e9)))
+        if libc.timer_settime(timer, 0, ctypes.byref(spec), None) != 0:
+            return False
+    except (AttributeError, OSError):
+        return False
+    _exit_timers.append(timer)
+    return True
+
+
+def finish(code: int, release: Callable[[], None], *, budget_s: float = RELEASE_BUDGET_S) -> None:
+    """The end of a clean stop: flush our output, then run ``release`` (destroy DDS endpoints) for at
+    most ``budget_s`` and exit with ``code`` either way. The stop watchdog, which would end the process
+    with :data:`EXIT_STOP_TIMEOUT`, is disarmed first: what is left cannot lose anything of ours."""
+    _flush_streams()
+    if exit_after(budget_s, code):
+        faulthandler.cancel_dump_traceback_later()
+    release()
+    exit_now(code)
+
+
+def _flush_streams() -> None:
     for stream in (sys.stdout, sys.stderr):
         try:
             stream.flush()
         except (OSError, ValueError):
             pass
-    os._exit(code)
 
 
 def _write_stderr(text: str) -> None:

@@ -63,16 +63,13 @@ def spin_until(
 
 
 def close_graph(executor: Executor | None, nodes: Sequence[Node], *, timeout_s: float = 0.5,
-                keep_participant: bool = False) -> None:
+                destroy: bool = True) -> None:
     """Tear down: take every node off the executor, shut the executor down, then destroy the nodes.
 
     In that order: a node destroyed while still attached wakes its executor from ``destroy_node``.
     A node's optional ``on_exit()`` runs first (the plant flushes its last events, the recorder
-    closes its bag). ``keep_participant`` (a process about to ``os._exit``): destroy every
-    publisher, subscription, service, client and timer -- so peers unmatch them at once and stop
-    sending -- but not the node itself, whose last ``rcl_node_fini`` deletes the DDS participant:
-    that deletion crashed (SIGSEGV in ``destroy_when_not_in_use``, 2 of 8 stops of a controller
-    whose plant had been SIGKILLed), and an exiting process loses nothing by skipping it.
+    closes its bag). ``destroy=False`` (a process about to exit) stops after ``on_exit``: the
+    process then calls :func:`release_endpoints` under a time budget (:func:`maglev_plant.process.finish`).
     """
     for node in nodes:
         if node.executor is not None:
@@ -83,9 +80,18 @@ def close_graph(executor: Executor | None, nodes: Sequence[Node], *, timeout_s: 
         on_exit = getattr(node, "on_exit", None)
         if on_exit is not None:
             on_exit()
-        if not keep_participant:
+        if destroy:
             node.destroy_node()
-            continue
+
+
+def release_endpoints(nodes: Sequence[Node]) -> None:
+    """Destroy every publisher, subscription, service, client and timer of ``nodes``, so peers unmatch
+    them at once and stop sending (a reliable writer re-sends to a reader that never acknowledges) --
+    but not the nodes themselves, whose last ``rcl_node_fini`` deletes the DDS participant: that
+    deletion crashed (SIGSEGV in ``destroy_when_not_in_use``, 2 of 8 stops of a controller whose
+    plant had been SIGKILLed), and an exiting process loses nothing by skipping it.
+    """
+    for node in nodes:
         for entities, destroy in ((node.publishers, node.destroy_publisher),
                                   (node.subscriptions, node.destroy_subscription),
                                   (node.clients, node.destroy_client), (node.services, node.destroy_service),
@@ -117,7 +123,7 @@ def run_node_process(
 
     ``build`` makes the nodes (bad input raises one of ``bad_input`` or the common errors: one
     line on stderr, exit 2); the process spins until ``done()`` or SIGINT / SIGTERM; ``after``
-    runs after the nodes are destroyed (e.g. the recorder's final report); the exit status is 0
+    runs after the nodes' ``on_exit`` (e.g. the recorder's final report); the exit status is 0
     after a stop signal, else ``exit_code()``. The stop is bounded (:mod:`maglev_plant.process`).
     """
     stop = process.install(label=label)
@@ -153,10 +159,10 @@ def run_node_process(
             raise
     finally:
         stop.raise_in_main = False
-        close_graph(executor, nodes, keep_participant=True)
+        close_graph(executor, nodes, destroy=False)
     if after is not None:
         after()
-    process.exit_now(stop.exit_code(exit_code()))
+    process.finish(stop.exit_code(exit_code()), lambda: release_endpoints(nodes))
 
 
 def _fail(label: str, exc: BaseException) -> NoReturn:
