@@ -20,7 +20,7 @@ from maglev_plant import (
 )
 from maglev_plant.models import HataParameters, InoueParameters
 from maglev_plant.models import kernels as kn
-from maglev_plant.params import PARAMETER_DIR
+from maglev_plant.models.parameter_sets import PARAMETER_DIR
 
 
 def _write(tmp_path: Path, content: dict, name: str = "user.yaml") -> Path:

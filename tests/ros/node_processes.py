@@ -18,10 +18,10 @@ from typing import Any
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
-from maglev_interfaces.msg import ControllerStatus, GapMeasurement, PlantEvent
+from maglev_interfaces.msg import ControllerStatus, PlantEvent
 
 from maglev_experiments.cli.graph import executable
-from maglev_plant.plant_node import DATA_QOS, EVENT_QOS, GAP_WIRE
+from maglev_plant.graph_contract import CONTROLLER_STATUS, DIAGNOSTICS, GAP, PLANT_EVENTS, subscription
 from maglev_plant.process import STOP_DEADLINE_S
 from maglev_plant.ros_spin import make_executor, spin_until
 
@@ -135,15 +135,15 @@ class Probe:
         self.events: list[PlantEvent] = []
         self.statuses: list[ControllerStatus] = []
         self.diagnostics: list[DiagnosticArray] = []
-        self.node.create_subscription(GapMeasurement, "gap", self._on_gap, DATA_QOS, raw=True)
-        self.node.create_subscription(PlantEvent, "plant_events", self.events.append, EVENT_QOS)
-        self.node.create_subscription(ControllerStatus, "controller_status", self.statuses.append, DATA_QOS)
-        self.node.create_subscription(DiagnosticArray, "/diagnostics", self.diagnostics.append, 10)
+        subscription(self.node, GAP, self._on_gap, raw=True)
+        subscription(self.node, PLANT_EVENTS, self.events.append)
+        subscription(self.node, CONTROLLER_STATUS, self.statuses.append)
+        subscription(self.node, DIAGNOSTICS, self.diagnostics.append)
         self.executor = make_executor(ros_context)
         self.executor.add_node(self.node)
 
     def _on_gap(self, data: bytes) -> None:
-        self.gaps.append(GAP_WIRE.decode(data).sample_index)
+        self.gaps.append(GAP.wire.decode(data).sample_index)
 
     def wait_for(self, done: Callable[[], bool], timeout_s: float = EVENT_TIMEOUT_S) -> bool:
         return spin_until(self.executor, done, timeout_s=timeout_s)

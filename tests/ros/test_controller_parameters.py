@@ -11,8 +11,8 @@ from rclpy.parameter import Parameter
 
 from maglev_control.controller_node import ControllerNode
 from maglev_control.errors import ControllerRejected
+from maglev_plant.graph_contract import DATA_QOS
 from maglev_plant.models import load_model
-from maglev_plant.plant_node import DATA_QOS
 from maglev_plant.ros_spin import make_executor, spin_until
 
 

@@ -14,7 +14,8 @@ from maglev_interfaces.msg import CoilCommand, GapMeasurement, PlantEvent
 from rclpy.parameter import Parameter
 
 from maglev_plant.errors import ParameterError
-from maglev_plant.plant_node import DATA_QOS, PlantNode
+from maglev_plant.graph_contract import DATA_QOS
+from maglev_plant.plant_node import PlantNode
 from maglev_plant.ros_spin import make_executor, spin_until
 
 PARAMS_DIR = Path(__file__).resolve().parents[2] / "ros_ws/src/maglev_plant/maglev_plant/params"

@@ -96,7 +96,7 @@ def test_recorder_logs_each_topic_once_when_its_first_message_arrives(ros_contex
     from maglev_interfaces.msg import GapMeasurement
 
     from maglev_experiments.recorder_node import RecorderNode
-    from maglev_plant.plant_node import DATA_QOS
+    from maglev_plant.graph_contract import DATA_QOS
     from maglev_plant.ros_spin import close_graph, make_executor, spin_until
 
     recorder = RecorderNode(bag_dir=tmp_path / "bag", context=ros_context,

@@ -279,3 +279,18 @@ def test_normal_subscription_receives_published_bytes(two_nodes: tuple) -> None:
     listener.create_subscription(ControllerStatus, "wire_test_status", got.append, 10)
     _spin_until(executor, lambda: got, lambda: pub.publish(data))
     assert got[0] == msg
+
+
+def test_sample_index_is_read_from_the_bytes_of_every_per_sample_type() -> None:
+    from maglev_plant.graph_contract import PER_SAMPLE_TYPES, TOPICS, SampleTopic
+    from maglev_plant.wire_index import CdrIndexError, sample_index_of
+
+    topics = [t for t in TOPICS if isinstance(t, SampleTopic) and t.msgtype in PER_SAMPLE_TYPES]
+    assert len(topics) == len(PER_SAMPLE_TYPES) == 6
+    for topic in topics:
+        for frame_id in ("", "a", "rig/sensor_12"):  # every alignment of sample_index after the frame id
+            msg = topic.msg_type(sample_index=2**40 + 7)
+            msg.header.frame_id = frame_id
+            assert sample_index_of(serialize_message(msg)) == 2**40 + 7, (topic.name, frame_id)
+    with pytest.raises(CdrIndexError, match="data: 6 bytes"):
+        sample_index_of(b"\x00\x01\x00\x00ab")

@@ -155,22 +155,33 @@ def validate_controller(
 
 
 def design_controller(
-    plant: LinearModel, law_name: str, dt_s: float, values: Mapping[str, object] | None = None
-) -> tuple[LinearController, StabilityReport]:
-    """Look up, parametrise, design and validate a law in one call, for the node's on-set check.
+    plant: LinearModel, law_name: str, dt_s: float, values: Mapping[str, object] | None = None,
+    *, validate: bool = True, reject: bool = True,
+) -> tuple[LinearController, StabilityReport | None]:
+    """Look up, parametrise, design and validate a law in one call: how every caller builds a law
+    (the controller node, the ROS-free runners, the trials, the orbit studies).
 
-    ``values`` overrides the law's plant-dependent defaults. Every failure (unknown law, bad or
-    unknown setting, design impossible, unstable or non-finite result) raises
-    :class:`ControllerRejected` whose ``reason`` says why and ``field`` names the culprit.
+    ``values`` overrides the law's plant-dependent defaults. With ``reject`` (the node's on-set
+    check) every failure (unknown law, bad or unknown setting, design impossible, unstable or
+    non-finite result) raises :class:`ControllerRejected` whose ``reason`` says why and ``field``
+    names the culprit; ``reject=False`` lets the law's own error through (UnknownLawError,
+    SettingsError, LawDesignError, ...), for library callers that tell them apart.
+    ``validate=False`` (the orbit studies, which follow a loop past where the node would accept
+    it) skips :func:`validate_controller`; the report is then None.
     """
     try:
         law = get_law(law_name)
-        settings = law.make_settings(plant, values)
-        controller = law.design(plant, dt_s, settings)
+        controller = law.design(plant, dt_s, law.make_settings(plant, values))
     except UnknownLawError as err:
+        if not reject:
+            raise
         raise ControllerRejected(str(err), field="controller") from None
     except SettingsError as err:
+        if not reject:
+            raise
         raise ControllerRejected(f"setting {err}", field=err.field) from None
     except (LawDesignError, ControllerDimensionError) as err:
+        if not reject:
+            raise
         raise ControllerRejected(f"law {law_name!r} cannot be designed: {err}", field="controller") from None
-    return controller, validate_controller(plant, controller, dt_s)
+    return controller, (validate_controller(plant, controller, dt_s) if validate else None)

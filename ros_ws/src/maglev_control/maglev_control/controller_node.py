@@ -24,29 +24,29 @@ from __future__ import annotations
 import sys
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
-from maglev_interfaces.msg import CoilCommand, CoilCurrent, ControllerStatus, GapMeasurement
+from maglev_interfaces.msg import CoilCommand
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from maglev_control import ControllerRejected, ControllerRuntime, get_law, list_laws, validate_controller
+from maglev_control import ControllerRejected, ControllerRuntime, design_controller, get_law, list_laws
 from maglev_control.controller import LinearController, unclipped
 from maglev_control.errors import MaglevControlError
 from maglev_control.settings import SettingSpec
 from maglev_plant.errors import MaglevPlantError
+from maglev_plant.graph_contract import COIL_COMMAND, COIL_CURRENT, CONTROLLER_STATUS, GAP, publisher, subscription
 from maglev_plant.linear import LinearModel
 from maglev_plant.models import load_model
-from maglev_plant.plant_node import COMMAND_WIRE, CURRENT_WIRE, DATA_QOS, GAP_WIRE
 from maglev_plant.rig_claim import Claim
 from maglev_plant.rig_claim_ros import ClaimWatcher
 from maglev_plant.ros_spin import run_node_process
-from maglev_plant.wire import WireCodec, WireFormatError
+from maglev_plant.wire import WireFormatError
 
 MODE_OF = {"current": CoilCommand.MODE_CURRENT, "voltage": CoilCommand.MODE_VOLTAGE}
 STRUCTURAL = ("model", "params", "rate_hz", "clip_command")
-STATUS_WIRE = WireCodec(ControllerStatus)
 #: A sample index that goes back is a restarted plant once the sequence being followed has been
 #: silent this long (s); before that it is another plant's, and ignored.
 RESTART_SILENCE_S = 0.5
@@ -79,14 +79,14 @@ def _descriptor(spec: SettingSpec) -> ParameterDescriptor:
 class ControllerNode(Node):
     """ROS adapter: measurement topics in, the active law's command out."""
 
-    def __init__(self, *, node_name: str = "maglev_controller", **kwargs: object) -> None:
+    def __init__(self, *, node_name: str = "maglev_controller", **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
         ro = ParameterDescriptor
-        model_name = self.declare_parameter(
+        model_name: str = self.declare_parameter(
             "model", "ball_inoue", ro(description="Plant model the laws are designed for", read_only=True)).value
-        params = self.declare_parameter(
+        params: str = self.declare_parameter(
             "params", "", ro(description="Parameter set name or YAML path ('' = default)", read_only=True)).value
-        self.rate_hz = self.declare_parameter(
+        self.rate_hz: float = self.declare_parameter(
             "rate_hz", 1000.0, ro(description="Sample rate in Hz (must equal the plant's)", read_only=True,
                                   floating_point_range=[FloatingPointRange(from_value=1.0, to_value=1e6)])).value
         self.dt_s = 1.0 / self.rate_hz
@@ -121,7 +121,7 @@ class ControllerNode(Node):
                            "(finite) output as computed and let the plant's DAC and amplifier clip it -- for a "
                            "disturbance injected between controller and DAC (Hata 8.1.1), which the law must be "
                            "free to cancel", read_only=True)).value)
-        initial = self.declare_parameter(
+        initial: str = self.declare_parameter(
             "controller", "pd", ro(description=f"Active control law, one of: {', '.join(list_laws())}")).value
         self.command_mode = MODE_OF[self.model.command_mode]
 
@@ -151,10 +151,10 @@ class ControllerNode(Node):
         self._last_sequence_s = 0.0  # when the sample sequence being followed last advanced
         self._plant_silent = False
         self.faults: list[str] = []
-        self.pub_command = self.create_publisher(CoilCommand, "coil_command", DATA_QOS)
-        self.pub_status = self.create_publisher(ControllerStatus, "controller_status", DATA_QOS)
-        self.create_subscription(GapMeasurement, "gap", self._on_gap, DATA_QOS, raw=True)
-        self.create_subscription(CoilCurrent, "coil_current", self._on_current, DATA_QOS, raw=True)
+        self.pub_command = publisher(self, COIL_COMMAND)
+        self.pub_status = publisher(self, CONTROLLER_STATUS)
+        subscription(self, GAP, self._on_gap, raw=True)
+        subscription(self, COIL_CURRENT, self._on_current, raw=True)
         self.claims = ClaimWatcher(self, self._on_second_plant)
         self.create_timer(0.25, self._check_plant_silent)
         self.get_logger().info(f"law {initial!r} on {model_name} at {self.rate_hz:g} Hz")
@@ -165,20 +165,18 @@ class ControllerNode(Node):
             self._linear_cache[gap_m] = self.model.linearize(gap_m)
         return self._linear_cache[gap_m]
 
-    def _values_now(self) -> dict[str, object]:
+    def _values_now(self) -> dict[str, Any]:  # parameter name -> value (of its own type)
         names = self.list_parameters([], 0).names
         return {p.name: p.value for p in self.get_parameters(names)}
 
-    def _build(self, law: str, values: dict[str, object], setpoint_gap_m: float) -> _Candidate:
+    def _build(self, law: str, values: dict[str, Any], setpoint_gap_m: float) -> _Candidate:
         """Design ``law`` with the settings in ``values``; ControllerRejected says why not."""
         if law in self._unavailable:
             raise ControllerRejected(self._unavailable[law])
         try:
-            impl = get_law(law)
             plant = self._linear(float(setpoint_gap_m))
-            settings = impl.make_settings(plant, {s: values[f"{law}.{s}"] for s in self._settings_of[law]})
-            controller = impl.design(plant, self.dt_s, settings)
-            validate_controller(plant, controller)
+            settings = {s: values[f"{law}.{s}"] for s in self._settings_of.get(law, ())}  # unknown law: said below
+            controller, _ = design_controller(plant, law, self.dt_s, settings, reject=False)
             if not self.clip_command:
                 controller = unclipped(controller)
         except ControllerRejected:
@@ -236,7 +234,7 @@ class ControllerNode(Node):
         if self._gap is not None:
             n = len(self._gap.gap_m)
             command = [] if self._last_command is None else self._last_command.tolist()
-            self.pub_status.publish(STATUS_WIRE.encode_values(
+            self.pub_status.publish(CONTROLLER_STATUS.wire.encode_values(
                 (self._gap.header, self._gap.sample_index, self.runtime_law, [False] * len(command), command,
                  [0.0] * n, text)))
 
@@ -256,7 +254,7 @@ class ControllerNode(Node):
     # -- measurements --------------------------------------------------------------------
     def _on_gap(self, data: bytes) -> None:
         try:
-            self._gap = GAP_WIRE.decode(data)
+            self._gap = GAP.wire.decode(data)
         except WireFormatError as exc:
             self.get_logger().error(f"undecodable gap message ignored: {exc}")
             return
@@ -264,7 +262,7 @@ class ControllerNode(Node):
 
     def _on_current(self, data: bytes) -> None:
         try:
-            self._current = CURRENT_WIRE.decode(data)
+            self._current = COIL_CURRENT.wire.decode(data)
         except WireFormatError as exc:
             self.get_logger().error(f"undecodable coil_current message ignored: {exc}")
             return
@@ -305,12 +303,12 @@ class ControllerNode(Node):
         command, saturated = self.runtime.step(y)
         self._last_command = command
         command_list = command.tolist()
-        out = COMMAND_WIRE.encode_values((gap.header, k, self.command_mode, command_list))
+        out = COIL_COMMAND.wire.encode_values((gap.header, k, self.command_mode, command_list))
         n = len(gap.gap_m)
         error = "" if all(gap.in_range) else "gap outside the sensor range"
         gap_error = (self.active.controller.y_ref[:n] - y[:n]).tolist()
-        status = STATUS_WIRE.encode_values((gap.header, k, self.runtime_law, saturated.tolist(), command_list,
-                                            gap_error, error))
+        status = CONTROLLER_STATUS.wire.encode_values(
+            (gap.header, k, self.runtime_law, saturated.tolist(), command_list, gap_error, error))
         self._last_index, self._last_out = k, out
         self.pub_command.publish(out)
         self.pub_status.publish(status)

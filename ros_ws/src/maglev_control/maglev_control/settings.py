@@ -103,7 +103,9 @@ class LawSettings:
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
-            value = _check(f.name, getattr(self, f.name), f.default, _meta(f))
+            current, meta = getattr(self, f.name), _meta(f)
+            assert f.default is not dataclasses.MISSING  # setting(...), which _meta checked, gives one
+            value = _check(f.name, current, f.default, meta)
             object.__setattr__(self, f.name, value)
 
     def updated(self, values: Mapping[str, object]) -> Self:

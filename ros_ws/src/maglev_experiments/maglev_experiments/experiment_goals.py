@@ -94,7 +94,9 @@ class GoalServer:
             goal_handle.abort()
             return RunExperiment.Result(success=False, message=str(exc), summary_json="{}")
         active = self.node.arm(protocol, rig, goal_handle)
-        outcome, message = await active.outcome
+        finished = await active.outcome
+        assert finished is not None  # the node sets an (outcome, message) pair and never cancels it
+        outcome, message = finished
         if restore_wait:  # bounded: after a fault the plant may be gone
             await set_value(self.node.param_clients[rig.plant_node], "wait_for_force", False, node=self.node)
         self.node.busy = False

@@ -27,10 +27,10 @@ from __future__ import annotations
 import json
 import time
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from maglev_interfaces.action import RunExperiment
-from maglev_interfaces.msg import CoilCommand, ExternalForce, GapMeasurement, PlantEvent
+from maglev_interfaces.msg import PlantEvent
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -39,19 +39,33 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
 from std_msgs.msg import String
 
-from maglev_experiments.cdr_index import sample_index_of
 from maglev_experiments.errors import ExperimentStateError
 from maglev_experiments.experiment_goals import GoalServer
 from maglev_experiments.experiment_run import ExperimentRun, StepReport
 from maglev_experiments.protocols import Protocol, ProtocolError
 from maglev_experiments.rig_info import RigInfo
-from maglev_plant.plant_node import DATA_QOS, FORCE_WIRE, GAP_WIRE
+from maglev_plant.graph_contract import (
+    COIL_COMMAND,
+    EXPERIMENT_INFO,
+    EXPERIMENT_SWEEP_STEP,
+    FORCE,
+    GAP,
+    PLANT_EVENTS,
+    publisher,
+    subscription,
+)
 from maglev_plant.rig_claim import Claim
 from maglev_plant.rig_claim_ros import ClaimWatcher
 from maglev_plant.ros_spin import run_node_process
+from maglev_plant.wire_index import sample_index_of
 
-INFO_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+if TYPE_CHECKING:
+    from rclpy.timer import Timer
+
+#: The experiment node's own queues: deeper than the publishers' history, so a busy goal server
+#: drops nothing; events volatile (a goal cares about events from its start on).
 GAP_QOS = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
+EVENTS_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 FAULT_KINDS = {
     PlantEvent.CONTACT: "CONTACT",
     PlantEvent.DROP: "DROP",
@@ -114,12 +128,12 @@ class ExperimentNode(Node):
         self.rig_timeout_s = d("rig_timeout_s", 10.0, "Wait this long for the plant/controller services, s")
         self.channel = d("channel", 0, "Gap sensor whose sample drives the analysis (0 = first)")
         self.peer_timeout_s = d("peer_timeout_s", 3.0, "A running goal aborts when the plant is silent this long, s")
-        self.pub_force = self.create_publisher(ExternalForce, "force", DATA_QOS)
-        self.pub_info = self.create_publisher(String, "experiment/info", INFO_QOS)
-        self.pub_step = self.create_publisher(String, "experiment/sweep_step", INFO_QOS)
+        self.pub_force = publisher(self, FORCE)
+        self.pub_info = publisher(self, EXPERIMENT_INFO)
+        self.pub_step = publisher(self, EXPERIMENT_SWEEP_STEP)
         # Deep queue: a free-running plant in another process must not make the idle node skip samples.
-        self.create_subscription(GapMeasurement, "gap", self._on_gap, GAP_QOS, raw=True)
-        self.create_subscription(PlantEvent, "plant_events", self._on_event, QoSProfile(depth=1000))
+        subscription(self, GAP, self._on_gap, GAP_QOS, raw=True)
+        subscription(self, PLANT_EVENTS, self._on_event, EVENTS_QOS)
         self.param_clients: dict[str, AsyncParameterClient] = {}
         self._active: _Active | None = None
         self.busy = False  # from goal acceptance (or start()) to the end of the experiment
@@ -129,7 +143,7 @@ class ExperimentNode(Node):
         self._last_msg: bytes | None = None
         self._last_command_index = -1
         self._command_sub = None
-        self._feedback_timer = None
+        self._feedback_timer: Timer | None = None
         self.last_summary: dict[str, Any] | None = None
         self.goals = GoalServer(self)
         self._last_gap_s = time.monotonic()
@@ -199,14 +213,12 @@ class ExperimentNode(Node):
         active.run = run
         active.setpoints = [(max(k, index + 1), g) for k, g in run.setpoints]
         if active.setpoints:
-            self._command_sub = self.create_subscription(
-                CoilCommand, "coil_command", self._on_command, DATA_QOS, raw=True
-            )
+            self._command_sub = subscription(self, COIL_COMMAND, self._on_command, raw=True)
         return run
 
     # -- per sample -------------------------------------------------------------------------------
     def _on_gap(self, data: bytes) -> None:
-        gap = GAP_WIRE.decode(data)
+        gap = GAP.wire.decode(data)
         self._last_gap_s = time.monotonic()
         k = gap.sample_index
         if k <= self._last_index:
@@ -247,7 +259,7 @@ class ExperimentNode(Node):
         self._answer(gap.header, k, force_n, offset)
 
     def _answer(self, header: Any, index: int, force_n: float, offset: tuple[float, ...]) -> None:
-        out = FORCE_WIRE.encode_values((header, index, force_n, offset))
+        out = FORCE.wire.encode_values((header, index, force_n, offset))
         self._last_index, self._last_msg = index, out
         self.pub_force.publish(out)
 
@@ -262,6 +274,7 @@ class ExperimentNode(Node):
         if held is None or active is None or held.requested or self._last_command_index < held.index:
             return  # wait until the controller has answered this sample with the old set point
         held.requested = True
+        assert active.rig is not None  # set-point changes come only with a goal, which read the rig
         client = self.param_clients[active.rig.controller_node]
         future = client.set_parameters([Parameter("setpoint_gap_m", value=held.setpoint_gap_m)])
         future.add_done_callback(self._on_setpoint_done)
@@ -270,7 +283,8 @@ class ExperimentNode(Node):
         held, active, self._held = self._held, self._active, None
         if held is None or active is None:
             return
-        result = future.result().results[0] if future.result() is not None else None
+        response = future.result()
+        result = response.results[0] if response is not None else None
         active.setpoints.pop(0)
         ok = result is not None and result.successful
         active.applied.append(
@@ -354,7 +368,8 @@ class ExperimentNode(Node):
         active = self._active
         if active is None:
             return
-        summary = active.run.summary() if active.run is not None else {"protocol": active.protocol.describe()}
+        summary: dict[str, Any] = (
+            active.run.summary() if active.run is not None else {"protocol": active.protocol.describe()})
         wall_s = None if active.started_s is None else time.perf_counter() - active.started_s
         summary.update(
             outcome=outcome,

@@ -10,19 +10,19 @@ what ``ros2 param set`` does, minus the service hop) and reports the gap trace.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 import rclpy
-from maglev_interfaces.msg import GapMeasurement
 from rclpy.context import Context
 from rclpy.parameter import Parameter
 
 from maglev_control.controller_node import ControllerNode
 from maglev_plant import process
 from maglev_plant.errors import ParameterError
-from maglev_plant.plant_node import DATA_QOS, GAP_WIRE, PlantNode
+from maglev_plant.graph_contract import GAP, subscription
+from maglev_plant.plant_node import PlantNode
 from maglev_plant.ros_spin import close_graph, make_executor, spin_until
 
 IN_PROCESS_PEER_TIMEOUT_S = 1e9
@@ -39,7 +39,7 @@ class GraphOptions:
     mode: str = "lockstep"
     duration_s: float = 1.0
     initial_gap_offset_m: float = 0.0
-    controller_settings: dict[str, float | str] = field(default_factory=dict)
+    controller_settings: Mapping[str, float | str] = field(default_factory=dict)  # read only
     publish_state: bool = True
     record_gaps: bool = True
 
@@ -96,10 +96,10 @@ class _GapTrace:
     def __init__(self, node: rclpy.node.Node) -> None:
         self.index: list[int] = []
         self.gap: list[tuple[float, ...]] = []
-        node.create_subscription(GapMeasurement, "gap", self._on_gap, DATA_QOS, raw=True)
+        subscription(node, GAP, self._on_gap, raw=True)
 
     def _on_gap(self, data: bytes) -> None:
-        msg = GAP_WIRE.decode(data)
+        msg = GAP.wire.decode(data)
         if self.index and msg.sample_index <= self.index[-1]:
             return  # a lock-step re-send of the same sample
         self.index.append(msg.sample_index)
@@ -197,7 +197,7 @@ def _run_graph(
         spin_until(executor, lambda: plant.finished, timeout_s=None, on_idle=between_callbacks)
         # Drain the last messages so every published sample reaches the trace.
         end = time.perf_counter()
-        spin_until(executor, lambda: trace is None or (trace.index and trace.index[-1] == plant.sim.index),
+        spin_until(executor, lambda: trace is None or bool(trace.index and trace.index[-1] == plant.sim.index),
                    timeout_s=2.0)
         realtime = plant.realtime_report()
         events = [str(e) for e in controller.log_lines]

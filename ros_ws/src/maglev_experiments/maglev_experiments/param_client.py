@@ -7,7 +7,7 @@ Uses rcl_interfaces' ``SetParameters``/``GetParameters``/``ListParameters`` serv
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import rclpy
 from rcl_interfaces.msg import ParameterType
@@ -17,6 +17,9 @@ from rclpy.parameter import Parameter, parameter_value_to_python
 
 from maglev_experiments.errors import GraphError
 from maglev_plant.ros_spin import make_executor
+
+if TYPE_CHECKING:
+    from rclpy.client import Client
 
 
 class ParamClientError(GraphError):
@@ -50,7 +53,7 @@ class ParamClient:
         self._context.try_shutdown()
 
     def _call(self, srv_type: type, suffix: str, request: Any) -> Any:
-        client = self._node.create_client(srv_type, f"{self.target}/{suffix}")
+        client: Client[Any, Any] = self._node.create_client(srv_type, f"{self.target}/{suffix}")
         try:
             if not client.wait_for_service(timeout_sec=self.timeout_s):
                 raise ParamClientError(f"no node {self.target} answers on {self.target}/{suffix} "

@@ -3,7 +3,7 @@
 A thin adapter over :class:`~maglev_experiments.bags.recorder.BagRecorder`: each raw (``raw=True``)
 subscription callback is one ``BagRecorder.receive`` call with the wall-clock receive time and,
 for the per-sample maglev types, the message's ``sample_index`` as the publisher sequence (read
-from the bytes, :mod:`.cdr_index`), so the bag's accounting counts skipped samples as lost and
+from the bytes, :mod:`maglev_plant.wire_index`), so the bag's accounting counts skipped samples as lost and
 re-sent ones as duplicates. Nothing is deserialized except the two low-rate experiment topics,
 which also become the bag's metadata: ``experiment/info`` sets ``maglev.experiment`` (protocol and
 parameters, model and parameter set, controller and gains, rate, software version) and each
@@ -27,38 +27,19 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
-from maglev_interfaces.msg import (
-    CoilCommand,
-    CoilCurrent,
-    ControllerStatus,
-    ExternalForce,
-    GapMeasurement,
-    PlantEvent,
-    PlantState,
-)
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from rosgraph_msgs.msg import Clock
-from std_msgs.msg import String
 
 from maglev_experiments.bags import BagRecorder, ExperimentMetadata, RecordingReport, SweepStep, WriterOptions
 from maglev_experiments.bags.typestore import maglev_typestore
-from maglev_experiments.cdr_index import PER_SAMPLE_TYPES, sample_index_of
+from maglev_plant.graph_contract import EXPERIMENT_INFO, EXPERIMENT_SWEEP_STEP, PER_SAMPLE_TYPES, RECORDED_TOPICS
 from maglev_plant.ros_spin import run_node_process
+from maglev_plant.wire import msgtype_of
+from maglev_plant.wire_index import sample_index_of
 
-#: The graph's topics (relative names resolve in the recorder's namespace) and their types.
-GRAPH_TOPICS: dict[str, type] = {
-    "gap": GapMeasurement, "coil_current": CoilCurrent, "coil_command": CoilCommand, "force": ExternalForce,
-    "plant_state": PlantState, "plant_events": PlantEvent, "controller_status": ControllerStatus,
-    "/clock": Clock, "experiment/info": String, "experiment/sweep_step": String,
-}  # fmt: skip
-INFO_TOPIC, STEP_TOPIC = "experiment/info", "experiment/sweep_step"
-
-
-def msgtype_of(msg_class: type) -> str:
-    """``pkg/msg/Name`` of a rosidl message class."""
-    return f"{msg_class.__module__.split('.')[0]}/msg/{msg_class.__name__}"
+#: The graph's topics a recorder subscribes at start (relative names resolve in its namespace).
+GRAPH_TOPICS: dict[str, type] = {t.name: t.msg_type for t in RECORDED_TOPICS}
 
 
 def message_class(msgtype: str) -> type:
@@ -106,8 +87,8 @@ class RecorderNode(Node):
         self.recorder = BagRecorder(path, typestore=self.store, options=options).open()
         self.skipped: dict[str, str] = {}
         self._goals: list[dict[str, Any]] = []  # every experiment recorded into this bag, in order
-        self._info_topic = self.resolve_topic_name(INFO_TOPIC)
-        self._step_topic = self.resolve_topic_name(STEP_TOPIC)
+        self._info_topic = self.resolve_topic_name(EXPERIMENT_INFO.name)
+        self._step_topic = self.resolve_topic_name(EXPERIMENT_SWEEP_STEP.name)
         if graph:
             for topic, cls in GRAPH_TOPICS.items():
                 self.subscribe(self.resolve_topic_name(topic), msgtype_of(cls), cls)
@@ -118,9 +99,15 @@ class RecorderNode(Node):
         return self.declare_parameter(name, default, ParameterDescriptor(description=description)).value
 
     @property
+    def _bag(self) -> BagRecorder:
+        """The open bag: everything but ``on_exit`` runs after the constructor opened it."""
+        assert self.recorder is not None
+        return self.recorder
+
+    @property
     def path(self) -> Path:
         """The bag directory."""
-        return self.recorder.path
+        return self._bag.path
 
     # -- subscriptions ------------------------------------------------------------------------------
     def subscribe(self, topic: str, msgtype: str, msg_class: type | None = None) -> bool:
@@ -131,7 +118,7 @@ class RecorderNode(Node):
             self.skipped[topic] = f"type {msgtype} is not in the typestore"
             return False
         cls = msg_class or message_class(msgtype)
-        self.recorder.add_topic(topic, msgtype)
+        self._bag.add_topic(topic, msgtype)
         qos = QoSProfile(depth=self.depth, reliability=ReliabilityPolicy.RELIABLE)
         self.subscriptions_by_topic[topic] = self.create_subscription(
             cls, topic, self._callback(topic, msgtype), qos, raw=True
@@ -139,13 +126,17 @@ class RecorderNode(Node):
         return True
 
     def _callback(self, topic: str, msgtype: str) -> Callable[[bytes], None]:
-        receive, now = self.recorder.receive, time.time_ns
+        receive, now = self._bag.receive, time.time_ns
         if msgtype in PER_SAMPLE_TYPES:
             return lambda data: receive(topic, msgtype, data, now(), sample_index_of(data))
-        if topic == self._info_topic:
-            return lambda data: (receive(topic, msgtype, data, now()), self._on_info(data))
-        if topic == self._step_topic:
-            return lambda data: (receive(topic, msgtype, data, now()), self._on_step(data))
+        if topic in (self._info_topic, self._step_topic):
+            on_record = self._on_info if topic == self._info_topic else self._on_step
+
+            def record_then_read(data: bytes) -> None:
+                receive(topic, msgtype, data, now())
+                on_record(data)
+
+            return record_then_read
         return lambda data: receive(topic, msgtype, data, now())
 
     def _on_period(self) -> None:
@@ -157,7 +148,7 @@ class RecorderNode(Node):
         """Log (info, once per topic) each topic that has begun to be recorded; returns those new.
         Looked at from the discovery timer, never from the per-message path: a user (and a test)
         learns that the recording has begun without a cost per sample."""
-        new = sorted(t for t, a in self.recorder.accounts().items() if a.received > 0 and t not in self._heard)
+        new = sorted(t for t, a in self._bag.accounts().items() if a.received > 0 and t not in self._heard)
         for topic in new:
             self._heard.add(topic)
             self.get_logger().info(f"recording {topic}")
@@ -185,7 +176,8 @@ class RecorderNode(Node):
     # -- experiment metadata ----------------------------------------------------------------------
     def _decode_string(self, data: bytes) -> dict[str, Any] | None:
         try:
-            record = json.loads(self.store.deserialize_cdr(bytes(data), "std_msgs/msg/String").data)
+            # (rosbags types a deserialized message as object: its class is made at run time)
+            record = json.loads(self.store.deserialize_cdr(bytes(data), "std_msgs/msg/String").data)  # type: ignore[attr-defined]
         except (ValueError, TypeError) as exc:
             self.get_logger().warning(f"undecodable experiment record ignored: {exc}")
             return None
@@ -209,12 +201,12 @@ class RecorderNode(Node):
                 **meta.get("extra", {}),
                 "result": {k: record.get(k) for k in ("success", "outcome", "message", "samples")},
             }
-        self.recorder.set_experiment(ExperimentMetadata.from_json(json.dumps(meta)))
+        self._bag.set_experiment(ExperimentMetadata.from_json(json.dumps(meta)))
 
     def _on_step(self, data: bytes) -> None:
         record = self._decode_string(data)
         if record is not None:
-            self.recorder.add_sweep_step(SweepStep.from_dict(record))
+            self._bag.add_sweep_step(SweepStep.from_dict(record))
 
     # -- closing ----------------------------------------------------------------------------------
     def close(self) -> RecordingReport:
@@ -223,7 +215,7 @@ class RecorderNode(Node):
             for sub in list(self.subscriptions_by_topic.values()):
                 self.destroy_subscription(sub)
             self.subscriptions_by_topic.clear()
-            self.report = self.recorder.close()
+            self.report = self._bag.close()
         return self.report
 
     def on_exit(self) -> None:

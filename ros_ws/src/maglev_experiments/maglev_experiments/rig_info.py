@@ -78,9 +78,9 @@ def node_path(node: Node, name: str) -> str:
     return f"{ns}/{name}"
 
 
-def sleep(node: Node, seconds: float) -> Future:
+def sleep(node: Node, seconds: float) -> Future[None]:
     """A future completed after ``seconds`` of wall time (a one-shot timer; await it in a coroutine)."""
-    future = Future()
+    future: Future[None] = Future()
 
     def fire() -> None:
         node.destroy_timer(timer)
@@ -120,6 +120,7 @@ async def get_values(client: AsyncParameterClient, target: str, names: list[str]
     ``node``, a peer that does not answer within CALL_TIMEOUT_S is one too)."""
     future = client.get_parameters(names)
     response = await (answer(node, future, target, "get_parameters") if node is not None else future)
+    assert response is not None  # a completed call has its response (rclpy types results as Optional)
     values = [parameter_value_to_python(v) for v in response.values]
     out = dict(zip(names, values, strict=True))
     missing = [n for n, v in out.items() if v is None]

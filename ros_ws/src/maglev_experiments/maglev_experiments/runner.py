@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from maglev_control import ControllerRuntime, get_law, validate_controller
+from maglev_control import ControllerRuntime, design_controller
 from maglev_control.controller import LinearController
 from maglev_experiments.protocols import Protocol
 from maglev_plant.models import PlantModel
@@ -40,11 +40,10 @@ class LoopRun:
 
 def design(model: PlantModel, law: str, rate_hz: float, settings: dict[str, object] | None = None,
            setpoint_gap_m: float | None = None) -> LinearController:
-    """Design and validate ``law`` for ``model`` at ``rate_hz`` (what the controller node does)."""
-    impl = get_law(law)
-    plant = model.linearize(setpoint_gap_m)
-    controller = impl.design(plant, 1.0 / rate_hz, impl.make_settings(plant, settings or {}))
-    validate_controller(plant, controller)
+    """Design and validate ``law`` for ``model`` at ``rate_hz`` (what the controller node does:
+    :func:`maglev_control.design_controller` on the model linearised at ``setpoint_gap_m``)."""
+    controller, _ = design_controller(model.linearize(setpoint_gap_m), law, 1.0 / rate_hz, settings or {},
+                                  reject=False)
     return controller
 
 

@@ -18,7 +18,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import rclpy
 import rclpy.logging
@@ -35,6 +35,9 @@ from maglev_experiments.protocols import ProtocolError, protocol_from_dict
 from maglev_experiments.recorder_node import RecorderNode, report_dict
 from maglev_plant import process
 from maglev_plant.ros_spin import close_graph, make_executor, spin_until
+
+if TYPE_CHECKING:
+    from rclpy.client import Client
 
 Attach = Literal["auto", "never", "always"]
 QUIET_LOGGERS = (
@@ -166,7 +169,7 @@ def plant_running(node: rclpy.node.Node, executor: Any, name: str, wait_s: float
 
 
 def _goal_rejected(node: rclpy.node.Node, executor: Any, protocol: str, params_json: str) -> Exception:
-    client = node.create_client(ValidateExperiment, "validate_experiment")
+    client: Client[Any, Any] = node.create_client(ValidateExperiment, "validate_experiment")
     try:
         if client.wait_for_service(timeout_sec=2.0):
             future = client.call_async(ValidateExperiment.Request(protocol=protocol, params_json=params_json))
@@ -265,7 +268,7 @@ def _run_session(goals: Sequence[Goal], bag_dir: Path | str, opts: SessionOption
         for node in (recorder, *rig, experiment):
             nodes.append(node)
             executor.add_node(node)
-        action = ActionClient(client_node, RunExperiment, "run_experiment")
+        action: ActionClient[Any, Any, Any] = ActionClient(client_node, RunExperiment, "run_experiment")
         if not spin_until(
             executor, lambda: recorder.matched() and action.server_is_ready(), timeout_s=opts.start_timeout_s
         ):
@@ -329,7 +332,9 @@ def _run_goal(
                    timeout_s=0.6 if _stopping() else 10.0, until_stop=False)
     if not result_future.done():
         raise ExperimentError("no result from the experiment node (cancelled, and it did not answer)")
-    result = result_future.result().result
+    response = result_future.result()
+    assert response is not None  # done, and only the goal was cancelled, not this request
+    result = response.result
     summary = json.loads(result.summary_json or "{}")
     wall_s = float(summary.get("wall_s") or (time.perf_counter() - started))
     return GoalOutcome(
@@ -348,7 +353,9 @@ def _drain(executor: Any, recorder: RecorderNode, max_s: float = 2.0) -> None:
     deadline = time.monotonic() + max_s
 
     def total() -> int:
-        return sum(a.received for a in recorder.recorder.accounts().values())
+        bag = recorder.recorder
+        assert bag is not None  # a built recorder node has its bag open
+        return sum(a.received for a in bag.accounts().values())
 
     last, since = total(), time.monotonic()
     while time.monotonic() < deadline and time.monotonic() - since < QUIET_S:

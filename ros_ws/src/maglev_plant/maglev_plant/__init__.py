@@ -22,8 +22,8 @@ _EXPORTS = {
     "StepResult": "maglev_plant.models",
     "list_models": "maglev_plant.models",
     "load_model": "maglev_plant.models",
-    "list_parameter_sets": "maglev_plant.params",
-    "load_parameter_set": "maglev_plant.params",
+    "list_parameter_sets": "maglev_plant.models.parameter_sets",
+    "load_parameter_set": "maglev_plant.models.parameter_sets",
 }
 
 

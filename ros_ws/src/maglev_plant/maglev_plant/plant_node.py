@@ -1,9 +1,8 @@
 """The plant node: a thin ROS 2 adapter over :class:`~maglev_plant.simulator.PlantSimulator`.
 
-Topics (relative names, so a namespace or a remap places them):
-  publishes ``gap`` (GapMeasurement), ``coil_current`` (CoilCurrent), ``plant_state``
-  (PlantState), ``plant_events`` (PlantEvent) and ``/clock``;
-  subscribes ``coil_command`` (CoilCommand) and ``force`` (ExternalForce).
+Topics (:mod:`maglev_plant.graph_contract` gives names, types and QoS):
+  publishes ``gap``, ``coil_current``, ``plant_state``, ``plant_events``, ``rig_claim``, ``/clock``
+  and ``/diagnostics``; subscribes ``coil_command`` and ``force``.
 
 The hot topics travel as pre-serialized CDR (``maglev_plant.wire``: raw subscriptions,
 ``publish(bytes)``): the same messages on the same DDS topics for every other subscriber,
@@ -28,18 +27,29 @@ import math
 import sys
 import time
 from dataclasses import dataclass
+from typing import Any, TypeVar
 
 import numpy as np
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from maglev_interfaces.msg import CoilCommand, CoilCurrent, ExternalForce, GapMeasurement, PlantEvent, PlantState
+from maglev_interfaces.msg import CoilCommand, PlantEvent
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.duration import Duration
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from rosgraph_msgs.msg import Clock
 
 from maglev_plant.errors import MaglevPlantError
+from maglev_plant.graph_contract import (
+    CLOCK,
+    COIL_COMMAND,
+    COIL_CURRENT,
+    DIAGNOSTICS,
+    FORCE,
+    GAP,
+    PLANT_EVENTS,
+    PLANT_STATE,
+    publisher,
+    subscription,
+)
 from maglev_plant.models import load_model
 from maglev_plant.models.base import PlantEvent as PlantEventKind
 from maglev_plant.process import EXIT_FAULT
@@ -48,14 +58,10 @@ from maglev_plant.rig_claim import Claim
 from maglev_plant.rig_claim_ros import ClaimWatcher
 from maglev_plant.ros_spin import run_node_process
 from maglev_plant.simulator import PlantSimulator, Sample
-from maglev_plant.wire import WireCodec, WireFormatError
+from maglev_plant.wire import WireFormatError
 
-# Reliable with a deep history: a subscriber that stalls (a recorder process starting cold) gets
-# every sample re-sent as long as it is less than 1000 samples behind.
-DATA_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-# Events are kept for late joiners (a recorder or an experiment node that starts after a CONTACT
-# or a SECOND_PLANT still hears it): transient-local, the last 100.
-EVENT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+_Value = TypeVar("_Value")  # a parameter's value type (str, float, bool)
+
 MODE_OF = {"current": CoilCommand.MODE_CURRENT, "voltage": CoilCommand.MODE_VOLTAGE}
 EVENT_MSG_KIND = {
     PlantEventKind.CONTACT: PlantEvent.CONTACT,
@@ -80,15 +86,7 @@ def time_of_ns(stamp_ns: int) -> Time:
     return Time(sec=sec, nanosec=nanosec)
 
 
-GAP_WIRE = WireCodec(GapMeasurement)
-CURRENT_WIRE = WireCodec(CoilCurrent)
-COMMAND_WIRE = WireCodec(CoilCommand)
-FORCE_WIRE = WireCodec(ExternalForce)
-STATE_WIRE = WireCodec(PlantState)
-CLOCK_WIRE = WireCodec(Clock)
-
-
-def stamp_ns_of(index: int, rate_hz: float) -> int:
+def sample_stamp_ns(index: int, rate_hz: float) -> int:
     """Simulation time of sample ``index`` in integer ns (exact for rates dividing 1e9)."""
     return round(index * 1e9 / rate_hz)
 
@@ -103,7 +101,7 @@ class _HeldForce:
 class PlantNode(Node):
     """ROS adapter: translates topics and parameters to ``PlantSimulator`` calls."""
 
-    def __init__(self, *, node_name: str = "maglev_plant", **kwargs: object) -> None:
+    def __init__(self, *, node_name: str = "maglev_plant", **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
         d = self._declare
         model_name = d("model", "ball_inoue", "Plant model: ball_inoue | ball_hata", read_only=True)
@@ -144,14 +142,14 @@ class PlantNode(Node):
         self._peer_silent = False
         self.schedule: RealtimeSchedule | None = None
 
-        self.pub_gap = self.create_publisher(GapMeasurement, "gap", DATA_QOS)
-        self.pub_current = self.create_publisher(CoilCurrent, "coil_current", DATA_QOS)
-        self.pub_state = self.create_publisher(PlantState, "plant_state", DATA_QOS)
-        self.pub_event = self.create_publisher(PlantEvent, "plant_events", EVENT_QOS)
-        self.pub_clock = self.create_publisher(Clock, "/clock", 10)
-        self.pub_diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.create_subscription(CoilCommand, "coil_command", self._on_command, DATA_QOS, raw=True)
-        self.create_subscription(ExternalForce, "force", self._on_force, DATA_QOS, raw=True)
+        self.pub_gap = publisher(self, GAP)
+        self.pub_current = publisher(self, COIL_CURRENT)
+        self.pub_state = publisher(self, PLANT_STATE)
+        self.pub_event = publisher(self, PLANT_EVENTS)
+        self.pub_clock = publisher(self, CLOCK)
+        self.pub_diagnostics = publisher(self, DIAGNOSTICS)
+        subscription(self, COIL_COMMAND, self._on_command, raw=True)
+        subscription(self, FORCE, self._on_force, raw=True)
         self.claim = Claim.new(self.get_fully_qualified_name(), model_name, self.mode, rate_hz)
         self.claims = ClaimWatcher(self, self._on_second_plant, own=self.claim)
         self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
@@ -168,7 +166,8 @@ class PlantNode(Node):
         )
 
     # -- parameters ----------------------------------------------------------------
-    def _declare(self, name: str, default: object, description: str, read_only: bool = False) -> object:
+    def _declare(self, name: str, default: _Value, description: str, read_only: bool = False) -> _Value:
+        # (typed as its default: the parameter is declared with the default's type)
         descriptor = ParameterDescriptor(description=description, read_only=read_only)
         return self.declare_parameter(name, default, descriptor).value
 
@@ -186,7 +185,7 @@ class PlantNode(Node):
     # -- inputs --------------------------------------------------------------------
     def _on_command(self, data: bytes) -> None:
         try:
-            msg = COMMAND_WIRE.decode(data)
+            msg = COIL_COMMAND.wire.decode(data)
         except WireFormatError as exc:
             self._event(PlantEvent.REJECTED_INPUT, -1, f"undecodable coil_command: {exc}")
             return
@@ -206,7 +205,7 @@ class PlantNode(Node):
 
     def _on_force(self, data: bytes) -> None:
         try:
-            msg = FORCE_WIRE.decode(data)
+            msg = FORCE.wire.decode(data)
         except WireFormatError as exc:
             self._event(PlantEvent.REJECTED_INPUT, -1, f"undecodable force: {exc}")
             return
@@ -302,22 +301,22 @@ class PlantNode(Node):
 
     # -- outputs -------------------------------------------------------------------
     def _publish(self, s: Sample) -> None:
-        header = (stamp_ns_of(s.index, self.sim.rate_hz), "")
+        header = (sample_stamp_ns(s.index, self.sim.rate_hz), "")
         if self.publish_clock:
-            self.pub_clock.publish(CLOCK_WIRE.encode_values((header[0],)))
+            self.pub_clock.publish(CLOCK.wire.encode_values((header[0],)))
         if self.publish_state:
-            self.pub_state.publish(STATE_WIRE.encode_values(
+            self.pub_state.publish(PLANT_STATE.wire.encode_values(
                 (header, s.index, self.sim.model.name, self._state_names, s.state.tolist())))
         # (.tolist(): packing Python floats is twice as fast as packing numpy scalars)
-        self.pub_current.publish(CURRENT_WIRE.encode_values((header, s.index, s.current_a.tolist())))
+        self.pub_current.publish(COIL_CURRENT.wire.encode_values((header, s.index, s.current_a.tolist())))
         # Last: a lock-step controller answers on the gap.
-        self.pub_gap.publish(GAP_WIRE.encode_values(
+        self.pub_gap.publish(GAP.wire.encode_values(
             (header, s.index, s.gap_measured_m.tolist(), s.in_range.tolist())))
         self.samples_published += 1
 
     def _event(self, kind: int, channel: int, detail: str) -> None:
         ev = PlantEvent()
-        ev.header.stamp = time_of_ns(stamp_ns_of(self.sim.index, self.sim.rate_hz))
+        ev.header.stamp = time_of_ns(sample_stamp_ns(self.sim.index, self.sim.rate_hz))
         ev.sample_index = self.sim.index
         ev.kind = kind
         ev.channel = channel
@@ -343,7 +342,7 @@ class PlantNode(Node):
                 pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
 
     # -- diagnostics ---------------------------------------------------------------------------
-    def realtime_report(self) -> dict[str, object] | None:
+    def realtime_report(self) -> dict[str, float | int | bool] | None:
         """The realtime accounting so far (None in lock-step)."""
         if self.mode != "realtime":
             return None

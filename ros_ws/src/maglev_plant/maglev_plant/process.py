@@ -41,6 +41,7 @@ import threading
 import time
 from collections.abc import Callable, Iterator
 from types import FrameType
+from typing import NoReturn
 
 #: A process asked to stop is gone within this time (wall clock, s).
 STOP_DEADLINE_S = 2.0
@@ -111,7 +112,8 @@ class StopRequest:
                 return
             self._watchdog_armed = True
         # faulthandler's timer runs in a C thread: no GIL needed to dump and _exit.
-        faulthandler.dump_traceback_later(self.grace_s, exit=True, file=sys.__stderr__)
+        # (sys.__stderr__ is None without a stderr: faulthandler then takes sys.stderr; typeshed omits None)
+        faulthandler.dump_traceback_later(self.grace_s, exit=True, file=sys.__stderr__)  # type: ignore[arg-type]
 
     def watch_wakeup_fd(self) -> None:
         """Arm the watchdog from a thread as soon as a signal arrives, even if the main thread is
@@ -175,7 +177,7 @@ def reassert_handlers() -> None:
         signal.signal(signum, _current.handle)
 
 
-def exit_now(code: int) -> None:
+def exit_now(code: int) -> NoReturn:
     """End the process with ``code`` after flushing our output, skipping interpreter finalisation."""
     _flush_streams()
     os._exit(code)
@@ -229,7 +231,7 @@ def exit_after(delay_s: float, code: int) -> bool:
     return True
 
 
-def finish(code: int, release: Callable[[], None], *, budget_s: float = RELEASE_BUDGET_S) -> None:
+def finish(code: int, release: Callable[[], None], *, budget_s: float = RELEASE_BUDGET_S) -> NoReturn:
     """The end of a clean stop: flush our output, then run ``release`` (destroy DDS endpoints) for at
     most ``budget_s`` and exit with ``code`` either way. The stop watchdog, which would end the process
     with :data:`EXIT_STOP_TIMEOUT`, is disarmed first: what is left cannot lose anything of ours."""

@@ -12,14 +12,9 @@ from collections.abc import Callable
 
 from maglev_interfaces.msg import RigClaim
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
+from maglev_plant.graph_contract import RIG_CLAIM, publisher, subscription
 from maglev_plant.rig_claim import CLAIM_PERIOD_S, Claim, ClaimBook, keeps_rig
-
-CLAIM_TOPIC = "rig_claim"
-# Transient-local with one sample per writer: a node that matches a plant later gets its claim
-# at once; a dead plant's writer cannot deliver anything, so a claim heard is a live plant.
-CLAIM_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 ConflictFn = Callable[[Claim, Claim], None]  # (keeper, intruder)
 
@@ -49,8 +44,8 @@ class ClaimWatcher:
         self.book = ClaimBook()
         self.on_conflict = on_conflict
         self.reported: set[str] = set()
-        self._pub = node.create_publisher(RigClaim, CLAIM_TOPIC, CLAIM_QOS) if own is not None else None
-        node.create_subscription(RigClaim, CLAIM_TOPIC, self._on_claim, CLAIM_QOS)
+        self._pub = publisher(node, RIG_CLAIM) if own is not None else None
+        subscription(node, RIG_CLAIM, self._on_claim)
         node.create_timer(CLAIM_PERIOD_S, self._tick)
         self._tick()
 
@@ -83,4 +78,4 @@ class ClaimWatcher:
         return len(self.live_claims()) >= 2
 
 
-__all__ = ["CLAIM_QOS", "CLAIM_TOPIC", "ClaimWatcher", "claim_msg", "claim_of", "keeps_rig"]
+__all__ = ["ClaimWatcher", "claim_msg", "claim_of", "keeps_rig"]

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import sys
 import time
-from collections.abc import Callable, Sequence
-from typing import NoReturn
+from collections.abc import Callable, Iterable, Sequence
+from typing import Any, NoReturn
 
 import rclpy
 from rclpy.context import Context
@@ -73,7 +73,8 @@ def close_graph(executor: Executor | None, nodes: Sequence[Node], *, timeout_s: 
     """
     for node in nodes:
         if node.executor is not None:
-            node.executor = None  # (rclpy's setter removes it from the executor)
+            # (rclpy's setter removes it from the executor; its annotation omits the None it handles)
+            node.executor = None  # type: ignore[assignment]
     if executor is not None:
         executor.shutdown(timeout_sec=timeout_s)
     for node in nodes:
@@ -92,10 +93,12 @@ def release_endpoints(nodes: Sequence[Node]) -> None:
     plant had been SIGKILLed), and an exiting process loses nothing by skipping it.
     """
     for node in nodes:
-        for entities, destroy in ((node.publishers, node.destroy_publisher),
-                                  (node.subscriptions, node.destroy_subscription),
-                                  (node.clients, node.destroy_client), (node.services, node.destroy_service),
-                                  (node.timers, node.destroy_timer)):
+        # Any: each destroy_* takes the entity type of the iterator it is paired with
+        kinds: tuple[tuple[Iterable[Any], Callable[[Any], bool]], ...] = (
+            (node.publishers, node.destroy_publisher), (node.subscriptions, node.destroy_subscription),
+            (node.clients, node.destroy_client), (node.services, node.destroy_service),
+            (node.timers, node.destroy_timer))
+        for entities, destroy in kinds:
             for entity in list(entities):
                 destroy(entity)
 

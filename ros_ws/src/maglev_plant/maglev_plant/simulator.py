@@ -18,7 +18,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from maglev_plant.errors import ModelDimensionError, ParameterError
 from maglev_plant.models import PlantModel
@@ -100,7 +100,7 @@ class PlantSimulator:
         )
 
     def advance(
-        self, command: FloatArray, force_n: float = 0.0, actuator_offset: FloatArray | None = None
+        self, command: FloatArray, force_n: float = 0.0, actuator_offset: ArrayLike | None = None
     ) -> AdvanceResult:
         """Hold ``command`` (plus ``actuator_offset``) and ``force_n`` for one period.
 

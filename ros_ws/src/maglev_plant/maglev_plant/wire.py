@@ -45,11 +45,14 @@ from maglev_plant.wire_types import (
     _Node,
     _Source,
     _split_ns,
+    fields_of,
     msgtype_of,
     record_class,
 )
 
-__all__ = ["ENCAPSULATION", "UnsupportedFieldError", "WireCodec", "WireFormatError", "msgtype_of", "record_class"]
+__all__ = [
+    "ENCAPSULATION", "UnsupportedFieldError", "WireCodec", "WireFormatError", "fields_of", "msgtype_of", "record_class",
+]
 
 
 class WireCodec:
@@ -169,7 +172,7 @@ class WireCodec:
         defaults = [src.ref(v, "_d") for v in self.defaults]
         fields = self.record._fields
         params = ", ".join(f"{name}={d}" for name, d in zip(fields, defaults, strict=True))
-        has_header = dict(self.msg_class.get_fields_and_field_types()).get("header") == "std_msgs/Header"
+        has_header = dict(fields_of(self.msg_class)).get("header") == "std_msgs/Header"
         src.lines.append(f"def encode({'_stamp=None, /, ' if has_header else ''}*, {params}):")
         if has_header:
             d_header = defaults[fields.index("header")]
@@ -242,6 +245,7 @@ class WireCodec:
         Per leaf: prim -> index; string -> (prefix index, content index (None for -1), byte count);
         seq -> (prefix index, start, stop); strseq -> (prefix index, [string entries]).
         """
+        where: list[Any]  # per leaf: an int or a tuple, by kind (see above)
         fmt, where, lengths = ["<H2x"], [], iter(key)
         pos, idx = 0, 1  # pos relative to the byte after the header; idx into the unpacked tuple
 
@@ -346,6 +350,7 @@ class WireCodec:
             head = bytes(data[:4]).hex(" ")
             why = f"not little-endian CDR (encapsulation header {head!r})"
             raise WireFormatError(self.msgtype, None, why)
+        key: list[Any]  # per leaf: an int (string, sequence) or a tuple of ints (sequence of strings)
         pos, key = 4, []
 
         def need(leaf: _Leaf, end: int, what: str) -> None:

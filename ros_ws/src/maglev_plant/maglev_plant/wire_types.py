@@ -15,7 +15,7 @@ import struct
 from collections import namedtuple
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol, cast
 
 from maglev_plant.errors import UnsupportedFieldError
 
@@ -43,23 +43,43 @@ class _Leaf:
     size: int = 0
 
 
+class _RosidlClass(Protocol):
+    """What the codec reads of a rosidl-generated message class (the generated modules are untyped)."""
+
+    def get_fields_and_field_types(self) -> dict[str, str]: ...
+
+
+class RecordClass(Protocol):
+    """A namedtuple class made by :func:`record_class` (typeshed types ``namedtuple()`` as a plain
+    ``type[tuple]``, without ``_fields``)."""
+
+    _fields: tuple[str, ...]
+
+    def __call__(self, *values: Any) -> tuple[Any, ...]: ...
+
+
+def fields_of(msg_class: type) -> dict[str, str]:
+    """``msg_class.get_fields_and_field_types()``: field name -> rosidl type, in declaration order."""
+    return cast(_RosidlClass, msg_class).get_fields_and_field_types()
+
+
 @dataclass(frozen=True)
 class _Node:
     """A message: its record class and children (a ``_Node`` or an index into the leaves)."""
 
-    record: type
+    record: RecordClass
     children: tuple[_Node | int, ...]
     stamp: bool  # builtin_interfaces Time/Duration: an int of nanoseconds is accepted too
 
 
-_RECORDS: dict[type, type] = {}
+_RECORDS: dict[type, RecordClass] = {}
 
 
-def record_class(msg_class: type) -> type:
+def record_class(msg_class: type) -> RecordClass:
     """The namedtuple that ``decode`` returns for ``msg_class`` (same name and field names)."""
     if msg_class not in _RECORDS:
-        names = list(msg_class.get_fields_and_field_types())
-        _RECORDS[msg_class] = namedtuple(msg_class.__name__, names, module=__name__)
+        names = list(fields_of(msg_class))
+        _RECORDS[msg_class] = cast(RecordClass, namedtuple(msg_class.__name__, names, module=__name__))
     return _RECORDS[msg_class]
 
 
@@ -88,7 +108,7 @@ def _leaf_of(path: str, typ: str) -> _Leaf | None:
 
 
 def _compile_tree(msg_class: type, prefix: str, leaves: list[_Leaf]) -> _Node:
-    fields = msg_class.get_fields_and_field_types()
+    fields = fields_of(msg_class)
     if not fields:
         raise UnsupportedFieldError(f"{msgtype_of(msg_class)}: messages without fields are not supported")
     children: list[_Node | int] = []
@@ -112,11 +132,11 @@ def _split_ns(value: Any) -> tuple[int, int]:
     try:
         return divmod(operator.index(value), _NS_PER_S)
     except TypeError:
-        return tuple(value)  # type: ignore[return-value]
+        return tuple(value)
 
 
 def _defaults(node: _Node, msg: Any) -> tuple:
-    out = []
+    out: list[Any] = []
     for name, child in zip(node.record._fields, node.children, strict=True):
         value = getattr(msg, name)
         if isinstance(child, _Node):

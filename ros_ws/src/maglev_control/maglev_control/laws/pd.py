@@ -157,10 +157,11 @@ class PDLaw(ControlLaw):
             Bu=zero,
             Cc=-(kd / tau_c) * eye,
             Dc=np.hstack([(kp + kd / tau_c) * eye, -kc * eye]),
-            Ad=np.kron(eye, f_a),
+            # np.kron of float64 arrays is float64; numpy's stub widens the dtype to floating[Any]
+            Ad=np.kron(eye, f_a),  # type: ignore[arg-type]
             Byd=Byd,
             Bud=np.zeros((2 * n, n)),
-            Cd=np.kron(eye, f_c.reshape(1, 2)),
+            Cd=np.kron(eye, f_c.reshape(1, 2)),  # type: ignore[arg-type]  # as Ad
             Dd=np.hstack([f_d * eye, -kc * eye]),
             y_ref=plant.y_eq,
             u_ref=plant.u_eq,

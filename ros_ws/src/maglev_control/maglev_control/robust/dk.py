@@ -189,7 +189,7 @@ def dk_iteration(problem: MuProblem, options: DKOptions | None = None) -> Synthe
             if stall > opts.patience:
                 message = f"stopped at iteration {it}: peak mu did not improve by {opts.improvement_tol:g}"
                 break
-        step_orders = (
+        step_orders: list[int | None] = (
             orders if it > 1 or opts.first_fit_order is None else [opts.first_fit_order] * len(orders)
         )
         fits = fit_block_scales(bounds, step_orders, opts)

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict
 
 import control as ct
 import numpy as np
@@ -295,8 +295,11 @@ def design_plate_mu(
         ):
             chosen = red
             break
-    kr, rs, rp = (k, full.rs.upper_peak, full.rp.upper_peak) if chosen is None else (
-        chosen.controller, chosen.analysis.rs.upper_peak, chosen.analysis.rp.upper_peak)
+    if chosen is None:
+        kr, rs, rp = k, full.rs.upper_peak, full.rp.upper_peak
+    else:
+        assert chosen.analysis is not None  # the loop only chooses a reduction it has analysed
+        kr, rs, rp = chosen.controller, chosen.analysis.rs.upper_peak, chosen.analysis.rp.upper_peak
     message = f"{res.message}; order {k.nstates} -> {kr.nstates}, RS peak {rs:.4g}, RP peak {rp:.4g}"
     out = None
     if path is not None:
@@ -308,6 +311,14 @@ def design_plate_mu(
 
 
 # -- LQR comparison (section 6.2) -------------------------------------------------------------------
+class _NoiseStd(TypedDict):
+    """The noise keywords of :func:`noise_std_m`: std per sample, m, A and N."""
+
+    gap_noise_m: float
+    current_noise_a: float
+    force_noise_n: float
+
+
 def noise_std_m(plant: Any, controller: Any, *, gap_noise_m: float, current_noise_a: float,
                 force_noise_n: float = 0.0, output: int = N_PAIRS - 1) -> float:
     """Steady-state std (m) of the true gap ``output`` (default 4: the plate centre, pair No. 5)
@@ -382,7 +393,7 @@ def tune_lqr_to_match_std(
     base = {"q_gap": 1.0, "q_velocity": 1.0, "q_current": 1.0, "r": 1.0, **(base_settings or {})}
     if knob not in base and knob not in law.default_settings(plant).as_dict():
         raise OptionError("knob", f"{knob!r} is no setting of the lqr law")
-    noise = {"gap_noise_m": gap_noise_m, "current_noise_a": current_noise_a, "force_noise_n": force_noise_n}
+    noise: _NoiseStd = {"gap_noise_m": gap_noise_m, "current_noise_a": current_noise_a, "force_noise_n": force_noise_n}
     want = noise_std_m(plant, target, **noise)
 
     def miss(log_value: float) -> float:

@@ -181,7 +181,8 @@ class _Scalings:
         for name, mat in (("w", lw), ("z", lz), ("g", gt)):
             i, j, par, coef = self.lin[name]
             if i.size:
-                np.add.at(mat, (slice(None), i, j), ext[:, par] * coef)
+                # numpy's stubs take only integer arrays as ufunc.at indices, not a tuple with slices
+                np.add.at(mat, (slice(None), i, j), ext[:, par] * coef)  # type: ignore[arg-type]
         gt *= gscale[:, None, None]
         return lw, lz, gt
 
@@ -201,18 +202,18 @@ class _Scalings:
         dw, dz = self.diag_w, self.diag_z
         np.add.at(
             grad,
-            (slice(None), dw[:, 1]),
+            (slice(None), dw[:, 1]),  # type: ignore[arg-type]  # see build(): numpy stub gap
             2.0 * np.real(lw[:, dw[:, 0], dw[:, 0]] * kw[:, dw[:, 0], dw[:, 0]]),
         )
         np.add.at(
             grad,
-            (slice(None), dz[:, 1]),
+            (slice(None), dz[:, 1]),  # type: ignore[arg-type]  # see build(): numpy stub gap
             2.0 * np.real(lz[:, dz[:, 0], dz[:, 0]] * kz[:, dz[:, 0], dz[:, 0]]),
         )
         for name, kmat in (("w", kw), ("z", kz), ("g", kg * gscale[:, None, None])):
             i, j, par, coef = self.lin[name]
             if i.size:
-                np.add.at(grad, (slice(None), par), 2.0 * np.real(coef * kmat[:, i, j]))
+                np.add.at(grad, (slice(None), par), 2.0 * np.real(coef * kmat[:, i, j]))  # type: ignore[arg-type]
         return grad[:, :-1]
 
 

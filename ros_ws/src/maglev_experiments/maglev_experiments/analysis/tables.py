@@ -18,9 +18,9 @@ def write_tables(result: SweepAnalysis | TransientAnalysis, outdir: Path) -> lis
         path = outdir / "transient.csv"
         row = result.metrics.to_dict()
         with path.open("w", newline="", encoding="utf-8") as f:
-            writer = csv.DictWriter(f, fieldnames=list(row))
-            writer.writeheader()
-            writer.writerow(row)
+            row_writer = csv.DictWriter(f, fieldnames=list(row))
+            row_writer.writeheader()
+            row_writer.writerow(row)
         return [*out, path]
     steps = outdir / "steps.csv"
     labels = [ln.label for ln in result.steps[0].spectrum] if result.steps else []

@@ -102,6 +102,7 @@ def transient_metrics(
     band = opts.band_m if opts.band_m is not None else opts.band_fraction * abs(peak)
     outside = np.flatnonzero(np.abs(dev) > band)
     ta = t[after]
+    settle: float | None  # None: still outside the band at the end of the record
     if outside.size == 0:
         settle, settled, msg = 0.0, True, "never left the band"
     else:

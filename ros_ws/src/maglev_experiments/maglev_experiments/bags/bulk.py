@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 from mcap.reader import make_reader
+from mcap.records import ChunkIndex
 from rosbags.typesys import get_types_from_msg
 
 from .cdr_layout import CdrLayout, compile_layout
@@ -140,7 +141,7 @@ class McapBag:
             )
         return names[0]
 
-    def _chunk_records(self, index: object) -> np.ndarray:
+    def _chunk_records(self, index: ChunkIndex) -> np.ndarray:
         start = index.chunk_start_offset + 1 + 8 + 8 + 8 + 8 + 4 + 4 + len(index.compression) + 8
         if index.compression == "":
             return self._buf[start : start + index.uncompressed_size]

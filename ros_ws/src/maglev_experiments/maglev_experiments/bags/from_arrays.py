@@ -8,8 +8,10 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from rosbags.interfaces import Nodetype
 from rosbags.typesys.store import Typestore
 
 from .cdr_layout import compile_layout
@@ -35,8 +37,9 @@ def serialize_rows(
     header = store.types["std_msgs/msg/Header"](
         stamp=store.types["builtin_interfaces/msg/Time"](sec=0, nanosec=0), frame_id=""
     )
-    kwargs: dict[str, object] = {}
-    for name, (kind, arg) in store.fielddefs[msgtype][1]:
+    kwargs: dict[str, Any] = {}  # field values of every type, as the message class takes them
+    for name, desc in store.fielddefs[msgtype][1]:
+        arg = desc[1]
         if name == "header":
             kwargs[name] = header
         elif name in lengths:
@@ -44,7 +47,7 @@ def serialize_rows(
             dtype = bool if base == "bool" else np.float64 if base.startswith("float") else np.int64
             kwargs[name] = np.zeros(lengths[name], dtype=dtype)
         else:
-            base = arg[0] if kind == 1 else ""
+            base = desc[1][0] if desc[0] == Nodetype.BASE else ""  # (kept whole so the type checker narrows it)
             kwargs[name] = "" if base == "string" else False if base == "bool" else 0
     sample = bytes(store.serialize_cdr(cls(**kwargs), msgtype))
     layout = compile_layout(sample, msgtype, store.fielddefs)

@@ -14,7 +14,7 @@ import os
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Literal
+from typing import BinaryIO, Literal
 
 from mcap.writer import CompressionType
 from mcap.writer import Writer as McapWriter
@@ -84,7 +84,7 @@ class BagWriter:
         self.path = Path(path)
         self.options = options or WriterOptions()
         self.mcap_path = self.path / f"{self.path.name}_0.mcap"
-        self._file = None
+        self._file: BinaryIO | None = None
         self._mcap: McapWriter | None = None
         self._closed = False
         self._schemas: dict[str, int] = {}

@@ -17,7 +17,7 @@ import sys
 import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, Any, TypeVar
 
 import numpy as np
 
@@ -286,6 +286,7 @@ def check_law_settings(plant_model: Any, controller: str | None, settings: Mappi
             law = get_law(law_name)
         except UnknownLawError as exc:
             raise CliError(f"{set_option} {law_name}.{next(iter(values), '')}: {exc}") from None
+        assert lin is not None  # settings is not empty, so the plant was linearized above
         try:
             law.make_settings(lin, dict(values))
         except SettingsError as exc:
@@ -325,7 +326,10 @@ def jsonable(value: Any) -> Any:
     return value
 
 
-def emit(result: Mapping[str, Any], as_json: bool, text: Callable[[Mapping[str, Any]], str] | None = None) -> None:
+_Result = TypeVar("_Result", bound=Mapping[str, Any])
+
+
+def emit(result: _Result, as_json: bool, text: Callable[[_Result], str] | None = None) -> None:
     """Print ``result`` as JSON (for scripts) or through ``text`` (for people)."""
     if as_json or text is None:
         json.dump(jsonable(result), sys.stdout, indent=2)

@@ -42,7 +42,7 @@ from maglev_experiments.protocols import (
     list_protocols,
     protocol_from_dict,
 )
-from maglev_experiments.session import SessionOptions, SessionResult, run_experiments
+from maglev_experiments.session import Attach, SessionOptions, SessionResult, run_experiments
 
 
 def parse_params(items: Sequence[str] | None, params_json: str | None = None) -> dict[str, Any]:
@@ -91,7 +91,7 @@ def derived_parameter_set(
     The file is validated by loading the model from it; its ``name`` says what was changed.
     """
     from maglev_plant.models import load_model, model_class
-    from maglev_plant.params import parameter_set_path
+    from maglev_plant.models.parameter_sets import parameter_set_path
 
     base = params or model_class(model).default_parameter_set
     path = Path(base) if ("/" in base or base.endswith((".yaml", ".yml"))) else parameter_set_path(base)
@@ -176,7 +176,7 @@ def experiment_command(
     *,
     graph: GraphOptions,
     plant_overrides: Mapping[str, float] | None = None,
-    attach: str = "auto",
+    attach: Attach = "auto",
     timeout_s: float | None = None,
     analyze: bool = True,
     plots_dir: Path | None = None,

@@ -9,7 +9,7 @@ import signal
 import subprocess
 import sys
 import time
-from typing import Any
+from typing import Any, TypedDict
 
 import numpy as np
 from ament_index_python.packages import get_package_prefix
@@ -57,6 +57,14 @@ class RigBusyError(CliError):
     exit_code = 3
 
 
+class _Discovery(TypedDict):
+    """What :func:`refuse_if_a_plant_runs` has discovered so far (times: ``time.monotonic()``, s)."""
+
+    seen: tuple[frozenset[tuple[str, str]], int] | None  # (node names and namespaces, claim writers)
+    changed: float  # when ``seen`` last changed
+    writer_since: float | None  # when a claim writer was first seen
+
+
 def _busy_message(holder: str) -> str:
     domain = os.environ.get("ROS_DOMAIN_ID", "0")
     return (f"a maglev_plant already runs on ROS_DOMAIN_ID={domain}: {holder}; one rig per domain "
@@ -77,8 +85,9 @@ def refuse_if_a_plant_runs(min_s: float = 1.5, settle_s: float = 0.5, max_s: flo
     import rclpy
     from rclpy.context import Context
 
+    from maglev_plant.graph_contract import RIG_CLAIM
     from maglev_plant.rig_claim import LEASE_S
-    from maglev_plant.rig_claim_ros import CLAIM_TOPIC, ClaimWatcher
+    from maglev_plant.rig_claim_ros import ClaimWatcher
     from maglev_plant.ros_spin import make_executor, spin_until
 
     context = Context()
@@ -89,18 +98,18 @@ def refuse_if_a_plant_runs(min_s: float = 1.5, settle_s: float = 0.5, max_s: flo
         executor = make_executor(context)
         executor.add_node(node)
         started = time.monotonic()
-        state = {"seen": None, "changed": started, "writer_since": None}
+        state: _Discovery = {"seen": None, "changed": started, "writer_since": None}
 
         def settled() -> bool:
             if watcher.live_claims():
                 return True
             now = time.monotonic()
-            seen = (frozenset(node.get_node_names_and_namespaces()), node.count_publishers(CLAIM_TOPIC))
+            seen = (frozenset(node.get_node_names_and_namespaces()), node.count_publishers(RIG_CLAIM.name))
             if seen != state["seen"]:
                 state["seen"], state["changed"] = seen, now
             if seen[1] > 0:  # a claim writer is known: its claim follows at once unless it is dead
-                state["writer_since"] = state["writer_since"] or now
-                if now - state["writer_since"] < LEASE_S:
+                writer_since = state["writer_since"] = state["writer_since"] or now
+                if now - writer_since < LEASE_S:
                     return False
             return now - started >= min_s and now - state["changed"] >= settle_s
 
@@ -214,7 +223,7 @@ def _handle_up(args: argparse.Namespace) -> int:
     if result.get("plant_exit") == 3:
         raise RigBusyError("the plant stopped with a fault (see its log above)")
     emit(result, args.json, lambda r: "\n".join(f"{k}: {v}" for k, v in r.items()))
-    late = bool(realtime) and not realtime.get("holds_rate", True)  # a run that did not keep real time failed
+    late = bool(realtime and not realtime.get("holds_rate", True))  # a run that did not keep real time failed
     return 1 if result.get("faulted") or result.get("plant_exit", 0) or late else 0
 
 

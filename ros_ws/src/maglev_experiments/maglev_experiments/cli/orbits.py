@@ -7,7 +7,7 @@ import argparse
 import math
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from maglev_experiments.cli import common
 from maglev_experiments.cli.common import (
@@ -106,7 +106,7 @@ def diagram_command(
     spec: LoopSpec,
     freq_hz: tuple[float, float],
     step_hz: float,
-    direction: str,
+    direction: Literal["up", "down"],  # argparse choices; DiagramOptions checks it again
     transient: int,
     record: int,
     plots: Path | None,
@@ -117,7 +117,7 @@ def diagram_command(
         *freq_hz,
         step_hz,
         DiagramOptions(direction=direction, transient_periods=transient, record_periods=record),
-    )  # type: ignore[arg-type]
+    )
     out = diag.to_dict()
     if plots is not None:
         out["files"] = [

@@ -182,6 +182,7 @@ def continue_branch(
                 message, success = f"step fell below ds_min at {problem.parameter} = {prev.lam:.9g}", False
                 break
             continue
+        assert ev is not None  # a converged corrector has evaluated its last iterate
         point = make_point(problem, scaling, y, ev, t_new)
         if not lo <= point.lam <= hi:
             end = _end_point(problem, scaling, prev, point, hi if point.lam > hi else lo)

@@ -19,34 +19,19 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import NamedTuple
 
 import numba as nb
 import numpy as np
 
-TWO_PI = 2.0 * math.pi
+from maglev_experiments.orbits.errors import UnknownNameError
+from maglev_experiments.orbits.flow import TWO_PI, FlowKernels, extremes, sweep_and_trajectory
+from maglev_experiments.orbits.sdirk import build_sdirk3
+
 # RK4 (classical): nodes and weights
 RK4_NODES = (0.0, 0.5, 0.5, 1.0)
 RK4_WEIGHTS = (1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0)
 # Real-axis stability limit |h lambda| of RK4: steps are chosen to stay well inside it.
 RK4_REAL_STABILITY = 2.785
-
-
-class FlowKernels(NamedTuple):
-    """Compiled kernels of one forced system (all arguments positional, SI units).
-
-    ``flow(z0, s0, s1, nsteps, period_s, f0_n, p, obs) -> (z1, obs_max, obs_min)``;
-    ``flow_var(...) -> (z1, Phi (n, n), dz1_dT (n,), dz1_df0 (n,), obs_max, obs_min)``;
-    ``sweep(z0, freqs_hz, f0_n, p, steps_per_period (nf,), n_transient, n_record, obs, obs_ref)
-    -> (poincare (nf, n_record, n), peak (nf, n_record), ok (nf,), z_last)``;
-    ``trajectory(z0, s0, n_periods, steps_per_period, period_s, f0_n, p) -> states (N+1, n)``.
-    ``obs`` is the index of the observed state whose extremes along the flow are returned.
-    """
-
-    flow: Callable
-    flow_var: Callable
-    sweep: Callable
-    trajectory: Callable
 
 
 _CACHE: dict[tuple[int, int, str], FlowKernels] = {}
@@ -60,32 +45,14 @@ def flow_kernels(field: Callable, jac: Callable, method: str = "rk4") -> FlowKer
     (L-stable implicit, :mod:`.sdirk`, for stiff closed loops).
     """
     if method not in METHODS:
-        from maglev_experiments.orbits.errors import UnknownNameError
-
         raise UnknownNameError(f"unknown integration method {method!r}; known: {', '.join(METHODS)}")
     key = (id(field), id(jac), method)
     if key not in _CACHE:
         if method == "rk4":
             _CACHE[key] = _build(field, jac)
         else:
-            from maglev_experiments.orbits.sdirk import build_sdirk3
-
             _CACHE[key] = build_sdirk3(field, jac)
     return _CACHE[key]
-
-
-@nb.njit(cache=True)
-def _extremes(a, b, c, omax, omin):
-    """Update the running extremes with sample ``c``; a local extremum at ``b`` (between ``a`` and ``c``,
-    equally spaced) is refined to the vertex of the parabola through the three samples (O(h^3))."""
-    omax = max(omax, c)
-    omin = min(omin, c)
-    curv = a - 2.0 * b + c
-    if curv != 0.0 and ((b >= a and b >= c) or (b <= a and b <= c)):
-        vertex = b - (c - a) ** 2 / (8.0 * curv)
-        omax = max(omax, vertex)
-        omin = min(omin, vertex)
-    return omax, omin
 
 
 def _build(field: Callable, jac: Callable) -> FlowKernels:
@@ -119,7 +86,7 @@ def _build(field: Callable, jac: Callable) -> FlowKernels:
             for i in range(n):
                 z[i] += w * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
             o0, o1 = o1, z[obs]
-            omax, omin = _extremes(om, o0, o1, omax, omin)
+            omax, omin = extremes(om, o0, o1, omax, omin)
             om = o0
         return z, omax, omin
 
@@ -174,59 +141,9 @@ def _build(field: Callable, jac: Callable) -> FlowKernels:
             for i in range(size):
                 y[i] += w * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
             o0, o1 = o1, y[obs]
-            omax, omin = _extremes(om, o0, o1, omax, omin)
+            omax, omin = extremes(om, o0, o1, omax, omin)
             om = o0
         block = y[n:].reshape(n, n + 2)
         return (y[:n].copy(), block[:, :n].copy(), block[:, n].copy(), block[:, n + 1].copy(), omax, omin)
 
     return FlowKernels(flow, flow_var, *sweep_and_trajectory(flow))
-
-
-def sweep_and_trajectory(flow: Callable) -> tuple[Callable, Callable]:
-    """The brute-force ``sweep`` and the dense ``trajectory`` kernels of any compiled ``flow``."""
-
-    @nb.njit(cache=False)
-    def sweep(z0, freqs_hz, f0_n, p, steps_per_period, n_transient, n_record, obs, obs_ref):
-        """Stepped sweep with carried state; ``steps_per_period`` (nf,) integer steps at each frequency."""
-        n = z0.size
-        nf = freqs_hz.size
-        poincare = np.full((nf, n_record, n), np.nan)
-        peak = np.full((nf, n_record), np.nan)
-        ok = np.zeros(nf, dtype=np.bool_)
-        z = z0.copy()
-        for i in range(nf):
-            period_s = 1.0 / freqs_hz[i]
-            good = True
-            for _ in range(n_transient):
-                z, _a, _b = flow(z, 0.0, 1.0, steps_per_period[i], period_s, f0_n, p, obs)
-                if not np.all(np.isfinite(z)):
-                    good = False
-                    break
-            if good:
-                for j in range(n_record):
-                    z, omax, omin = flow(z, 0.0, 1.0, steps_per_period[i], period_s, f0_n, p, obs)
-                    if not np.all(np.isfinite(z)):
-                        good = False
-                        break
-                    poincare[i, j, :] = z
-                    peak[i, j] = max(abs(omax - obs_ref), abs(omin - obs_ref))
-            ok[i] = good
-            if not good:  # the carried state diverged: restart the next frequency from z0
-                poincare[i, :, :] = np.nan
-                peak[i, :] = np.nan
-                z = z0.copy()
-        return poincare, peak, ok, z
-
-    @nb.njit(cache=False)
-    def trajectory(z0, s0, n_periods, steps_per_period, period_s, f0_n, p):
-        n = z0.size
-        out = np.empty((n_periods * steps_per_period + 1, n))
-        out[0, :] = z0
-        z = z0.copy()
-        for k in range(n_periods * steps_per_period):
-            s = s0 + k / steps_per_period
-            z, _a, _b = flow(z, s, s + 1.0 / steps_per_period, 1, period_s, f0_n, p, 0)
-            out[k + 1, :] = z
-        return out
-
-    return sweep, trajectory

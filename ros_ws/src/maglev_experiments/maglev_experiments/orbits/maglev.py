@@ -23,7 +23,8 @@ from numpy.typing import NDArray
 
 from maglev_experiments.orbits.errors import OptionError, SystemDefinitionError
 from maglev_experiments.orbits.loop import closed_loop_kernels, dims_of, pack
-from maglev_experiments.orbits.system import ForcedSystem, stable_step_s
+from maglev_experiments.orbits.sampled import sampled_system
+from maglev_experiments.orbits.system import ForcedSystem, forced_response_scale, stable_step_s
 
 FloatArray = NDArray[np.float64]
 Form = Literal["continuous", "sampled"]
@@ -89,11 +90,11 @@ def _numeric_fields(obj: Any) -> list[str]:
 
 
 def _design(spec: LoopSpec, plant: Any, settings: Mapping[str, Any]) -> Any:
-    from maglev_control import get_law
+    from maglev_control import design_controller
 
-    law = get_law(spec.controller)
     lin = plant.linearize()
-    return law.design(lin, spec.dt_s, law.make_settings(lin, dict(settings))), lin
+    controller, _ = design_controller(lin, spec.controller, spec.dt_s, dict(settings), validate=False, reject=False)
+    return controller, lin
 
 
 def build_loop(spec: LoopSpec) -> ForcedSystem:
@@ -139,7 +140,7 @@ def build_loop(spec: LoopSpec) -> ForcedSystem:
     if spec.form == "continuous":
         field_k, jac_k = closed_loop_kernels(kern.rhs, kern.jac, dims)
         a_cl = np.asarray(jac_k(0.0, z_eq, 0.0, p0)[0])
-        scale = _state_scale(a_cl, np.asarray(jac_k(0.0, z_eq, 0.0, p0)[1]), max(spec.f0_n, 1e-3))
+        scale = forced_response_scale(a_cl, np.asarray(jac_k(0.0, z_eq, 0.0, p0)[1]), max(spec.f0_n, 1e-3))
         h_rk4 = stable_step_s(a_cl)
         stiff = 1.0 / (h_rk4 * 20.0) > STIFF_STEPS * spec.steps_per_period  # at a 20 Hz forcing
         return ForcedSystem.continuous(
@@ -159,8 +160,6 @@ def build_loop(spec: LoopSpec) -> ForcedSystem:
             param_setters=setters,
             param_values=values,
         )
-    from maglev_experiments.orbits.sampled import sampled_system
-
     return sampled_system(spec, kern, lin, ctrl, dims, p0, z_eq, setters, values)
 
 
@@ -169,13 +168,3 @@ def ctrl_settings(spec: LoopSpec, lin: Any) -> Any:
     from maglev_control import get_law
 
     return get_law(spec.controller).make_settings(lin, dict(spec.settings))
-
-
-def _state_scale(a_cl: FloatArray, e: FloatArray, f0_n: float) -> FloatArray:
-    """Per-state size of the linear forced response ``max_w |(jw - A)^-1 e f0|`` over the loop's modes."""
-    lam = np.abs(np.linalg.eigvals(a_cl))
-    omegas = np.geomspace(max(lam.min(), 1.0) * 0.5, min(lam.max(), 1e4) * 2.0, 64)
-    n = a_cl.shape[0]
-    resp = np.array([np.abs(np.linalg.solve(1j * w * np.eye(n) - a_cl, e)) for w in omegas]) * f0_n
-    scale = resp.max(axis=0)
-    return np.maximum(scale, 1e-9 * scale.max())

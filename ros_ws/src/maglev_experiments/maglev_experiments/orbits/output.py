@@ -115,9 +115,9 @@ def plot_response(
     fig, ax = plt.subplots(figsize=(7, 4.5))
     for diag in diagrams:
         ok = diag.ok
-        f = np.repeat(diag.freqs_hz[ok], diag.peaks_m.shape[1])
+        freqs_hz = np.repeat(diag.freqs_hz[ok], diag.peaks_m.shape[1])
         ax.plot(
-            f,
+            freqs_hz,
             diag.peaks_m[ok].ravel() * scale,
             ".",
             ms=2.5,

@@ -27,8 +27,9 @@ import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
-from maglev_experiments.orbits.integrate import TWO_PI, FlowKernels, _extremes, sweep_and_trajectory
+from maglev_experiments.orbits.flow import TWO_PI, FlowKernels, extremes, sweep_and_trajectory
 from maglev_experiments.orbits.loop import Dims
+from maglev_experiments.orbits.system import ForcedSystem, forced_response_scale
 
 FloatArray = NDArray[np.float64]
 _CACHE: dict[tuple[int, int, Dims], FlowKernels] = {}
@@ -105,7 +106,7 @@ def _build(plant_rhs: Callable, plant_jac: Callable, dims: Dims) -> FlowKernels:
             x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
             if obs < n_p:
                 o0, o1 = o1, x[obs]
-                omax, omin = _extremes(om, o0, o1, omax, omin)
+                omax, omin = extremes(om, o0, o1, omax, omin)
                 om = o0
         return x, omax, omin, om, o1
 
@@ -177,7 +178,7 @@ def _build(plant_rhs: Callable, plant_jac: Callable, dims: Dims) -> FlowKernels:
                 y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
                 if obs < n_p:
                     o0, o1 = o1, y[obs, 0]
-                    omax, omin = _extremes(om, o0, o1, omax, omin)
+                    omax, omin = extremes(om, o0, o1, omax, omin)
                     om = o0
             jk = np.zeros((n, n))  # the sampled map's Jacobian
             gam = y[:, 1 + n_p : 1 + n_p + m].copy()
@@ -207,18 +208,21 @@ def sampled_system(
     values: Mapping[str, float],
 ) -> Any:
     """The sampled-data :class:`~.system.ForcedSystem` of a loop spec (from :func:`.maglev.build_loop`)."""
-    from maglev_experiments.orbits.maglev import _state_scale
-    from maglev_experiments.orbits.system import ForcedSystem
-
     ac, by, bu, cc, dc = ctrl.continuous_matrices()  # sizes from the continuous loop (scales only)
     a_cl = np.block([[lin.A + lin.B @ dc @ lin.C, lin.B @ cc], [(by + bu @ dc) @ lin.C, ac + bu @ cc]])
     e_cl = np.concatenate([lin.E[:, 0], np.zeros(ac.shape[0])])
-    scale_p = _state_scale(a_cl, e_cl, max(spec.f0_n, 1e-3))[: lin.n_states]
+    scale_p = forced_response_scale(a_cl, e_cl, max(spec.f0_n, 1e-3))[: lin.n_states]
     nd = dims[3]
     scale_c = np.full(nd, max(float(np.max(np.abs(ctrl.Dd @ lin.C) @ scale_p)), 1e-9))  # command units
     scale = np.concatenate([scale_p, scale_c])
     nsub = float(max(1, math.ceil(spec.dt_s / SUBSTEP_S - 1e-9)))
-    extend = lambda p: np.append(p, nsub)  # noqa: E731 - the substep count rides at the end of p
+
+    def extend(p: FloatArray) -> FloatArray:
+        return np.append(p, nsub)  # the substep count rides at the end of p
+
+    def extended(set_p: Callable[[float], FloatArray]) -> Callable[[float], FloatArray]:
+        return lambda v: extend(set_p(v))
+
     return ForcedSystem(
         name=f"{spec.model}+{spec.controller}@{spec.dt_s:g}s",
         kernels=sampled_kernels(kern.rhs, kern.jac, dims),
@@ -229,7 +233,7 @@ def sampled_system(
         obs_ref=float(ctrl.y_ref[0]),
         state_scale=scale,
         f0_n=spec.f0_n,
-        param_setters={k: (lambda v, f=f: extend(f(v))) for k, f in setters.items()},
+        param_setters={k: extended(f) for k, f in setters.items()},
         param_values=values,
         sample_period_s=spec.dt_s,
     )

@@ -17,7 +17,7 @@ from collections.abc import Callable
 import numba as nb
 import numpy as np
 
-from maglev_experiments.orbits.integrate import TWO_PI, FlowKernels, _extremes, sweep_and_trajectory
+from maglev_experiments.orbits.flow import TWO_PI, FlowKernels, extremes, sweep_and_trajectory
 
 GAMMA = 0.435866521508459  # root of x^3 - 3x^2 + 3x/2 - 1/6 in (1/6, 1/2): L-stable, order 3
 A21 = 0.5 * (1.0 - GAMMA)
@@ -143,7 +143,7 @@ def build_sdirk3(field: Callable, jac: Callable) -> FlowKernels:
                 z[i] = base[i] + hg * k2[i]
             stage(s + h, base, z, k3, hg, lu, piv, period_s, f0_n, p, g, dy)
             o0, o1 = o1, z[obs]
-            omax, omin = _extremes(om, o0, o1, omax, omin)
+            omax, omin = extremes(om, o0, o1, omax, omin)
             om = o0
         return z, omax, omin
 
@@ -216,7 +216,7 @@ def build_sdirk3(field: Callable, jac: Callable) -> FlowKernels:
                     rhs[i, j] = d[i, j] + h * (B1 * dk1[i, j] + B2 * dk2[i, j])
             derivative(s + h, z, k3, rhs, hg, period_s, f0_n, p, lu, piv, d, dk1)
             o0, o1 = o1, z[obs]
-            omax, omin = _extremes(om, o0, o1, omax, omin)
+            omax, omin = extremes(om, o0, o1, omax, omin)
             om = o0
         return z, d[:, :n].copy(), d[:, n].copy(), d[:, n + 1].copy(), omax, omin
 

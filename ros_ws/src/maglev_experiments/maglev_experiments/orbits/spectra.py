@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -53,7 +54,7 @@ def attractor(
     (default: the equilibrium)."""
     if from_hz == freq_hz:
         raise OptionError("from_hz", "must differ from freq_hz (the sweep needs a direction)")
-    direction = "down" if from_hz > freq_hz else "up"
+    direction: Literal["up", "down"] = "down" if from_hz > freq_hz else "up"
     d = diagram(
         system,
         from_hz,
@@ -91,4 +92,5 @@ def spectrum(
     amp = np.abs(np.fft.rfft(x)) / x.size
     amp[1:] *= 2.0
     t = np.arange(x.size) * period_s / steps
-    return Spectrum(freq_hz, n_periods, t, states, np.fft.rfftfreq(x.size, period_s / steps), amp)
+    # amp is float64 (|rfft| of float64 data); numpy's stub widens the dtype to floating[Any]
+    return Spectrum(freq_hz, n_periods, t, states, np.fft.rfftfreq(x.size, period_s / steps), amp)  # type: ignore[arg-type]

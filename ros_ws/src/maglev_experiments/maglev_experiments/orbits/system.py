@@ -20,7 +20,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from maglev_experiments.orbits.errors import OptionError, SystemDefinitionError, UnknownNameError
-from maglev_experiments.orbits.integrate import RK4_REAL_STABILITY, FlowKernels, flow_kernels
+from maglev_experiments.orbits.flow import FlowKernels
+from maglev_experiments.orbits.integrate import RK4_REAL_STABILITY, flow_kernels
 
 FloatArray = NDArray[np.float64]
 ParamSetter = Callable[[float], FloatArray]
@@ -34,6 +35,16 @@ def stable_step_s(jacobian: FloatArray) -> float:
     """Largest RK4 step (s) with ``h |lambda| <= 0.5 * 2.785`` for every eigenvalue of ``jacobian`` (n, n)."""
     rho = float(np.max(np.abs(np.linalg.eigvals(np.asarray(jacobian, dtype=float)))))
     return math.inf if rho == 0.0 else STEP_SAFETY * RK4_REAL_STABILITY / rho
+
+
+def forced_response_scale(a_cl: FloatArray, e: FloatArray, f0_n: float) -> FloatArray:
+    """Per-state size of the linear forced response ``max_w |(jw - A)^-1 e f0|`` over the loop's modes."""
+    lam = np.abs(np.linalg.eigvals(a_cl))
+    omegas = np.geomspace(max(lam.min(), 1.0) * 0.5, min(lam.max(), 1e4) * 2.0, 64)
+    n = a_cl.shape[0]
+    resp = np.array([np.abs(np.linalg.solve(1j * w * np.eye(n) - a_cl, e)) for w in omegas]) * f0_n
+    scale = resp.max(axis=0)
+    return np.maximum(scale, 1e-9 * scale.max())
 
 
 @dataclass(frozen=True)

@@ -111,8 +111,13 @@ class HarmonicProtocol(Protocol):
                 raise ProtocolError("duration_s", f"must exceed start_s = {self.start_s!r}")
             end_s = float(self.duration_s)
         else:
+            assert self.n_periods is not None  # exactly one of the two is given (checked above)
             require_whole("n_periods", self.n_periods, minimum=1)
             end_s = self.start_s + self.n_periods / self.freq_hz
+        # Derived attributes of a frozen dataclass, declared here so that they are not fields.
+        self._f0: float
+        self._omega: float
+        self._end_s: float
         object.__setattr__(self, "_f0", f0)
         object.__setattr__(self, "_omega", 2.0 * math.pi * self.freq_hz)
         object.__setattr__(self, "_end_s", end_s)

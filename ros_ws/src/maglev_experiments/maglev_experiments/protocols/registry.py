@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping
+from typing import TypeGuard
 
 from maglev_experiments.protocols.base import Protocol, ProtocolError
 from maglev_experiments.protocols.harmonic import HarmonicProtocol
@@ -39,7 +40,7 @@ def get_protocol(name: str) -> type[Protocol]:
         raise ProtocolError("protocol", f"unknown protocol {name!r}; known: {known}") from None
 
 
-def _is_number(value: object) -> bool:
+def _is_number(value: object) -> TypeGuard[int | float]:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 

@@ -71,6 +71,8 @@ class StepProtocol(Protocol):
         if self.at_s + self.hold_s > self.duration_s:
             raise ProtocolError("hold_s", f"at_s + hold_s must not pass duration_s = {self.duration_s!r}")
         end_s = self.duration_s if self.hold_s == 0 else self.at_s + self.hold_s
+        # Derived attributes of a frozen dataclass, declared here so that they are not fields.
+        self._end_s: float
         object.__setattr__(self, "_end_s", float(end_s))
 
     @property

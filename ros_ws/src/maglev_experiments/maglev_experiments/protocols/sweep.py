@@ -132,6 +132,11 @@ class SweepProtocol(Protocol):
                 t_end_s = t_s + (self.settle_periods + self.measure_periods) / freq_hz
                 plans.append(SweepStepPlan(len(plans), freq_hz, direction, t_s, t_measure_s, t_end_s))
                 t_s = t_end_s
+        # Derived attributes of a frozen dataclass, declared here so that they are not fields.
+        self._plans: tuple[SweepStepPlan, ...]
+        self._starts: list[float]
+        self._omegas: list[float]
+        self._total_s: float
         object.__setattr__(self, "_plans", tuple(plans))
         object.__setattr__(self, "_starts", [p.t_start_s for p in plans])
         object.__setattr__(self, "_omegas", [2.0 * math.pi * p.freq_hz for p in plans])

@@ -141,7 +141,7 @@ def run(out_dir: str | Path, *, trials: int = 20, scheduler: Any = "local", work
     kw = {"impulse_v_s": sizing.impulse_v_s, "pulse_s": pulse_s, "at_s": at_s, "duration_s": duration_s,
           "rate_hz": rate_hz, "band_m": band_m, "hold_s": hold_s}
     cases: dict[str, Any] = {}
-    other = "design" if bias == "levitated" else "levitated"
+    other: hc.Bias = "design" if bias == "levitated" else "levitated"
     for h in THICKNESSES_M:
         model = hc.plate(h)
         runs = {law: hc.transient(model, hc.recentre(controllers[law], model, bias), **kw)

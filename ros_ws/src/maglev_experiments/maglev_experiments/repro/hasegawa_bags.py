@@ -25,7 +25,7 @@ from maglev_experiments.repro import hasegawa_cases as hc
 
 def plate_parameter_file(out_dir: Path, thickness_m: float) -> Path:
     """The shipped ``hasegawa2006`` set with ``thickness_m`` (m), written as a YAML file both nodes load."""
-    from maglev_plant.params import parameter_set_path
+    from maglev_plant.models.parameter_sets import parameter_set_path
 
     content = yaml.safe_load(parameter_set_path("hasegawa2006").read_text(encoding="utf-8"))
     content["parameters"]["thickness_m"] = float(thickness_m)

@@ -80,7 +80,7 @@ def _cascade(
     between them: the diagram (escaped periods masked), the regime sequence and where it ends (a jump to
     the low branch, or the body escaping the magnet: peak beyond ``ESCAPE_M``)."""
     start_hz, z = _upper(curve, hi)
-    parts = []
+    parts: list[Diagram] = []
     for to_hz, step in stops:
         part = diagram(system, start_hz, to_hz, step, DiagramOptions("down", 250, 64), z)
         parts.append(
@@ -315,7 +315,7 @@ def run(out_dir: str | Path) -> dict[str, Any]:
             {"fold", "period_doubling"} <= set(kinds9),
         ),
     ]
-    report = {
+    report: dict[str, Any] = {
         "elapsed_s": time.perf_counter() - t0,
         "rows": rows,
         "fig3": fig3.to_dict(),

@@ -196,9 +196,10 @@ def get_scheduler(scheduler: str | Scheduler | Any, workers: int | None = None) 
     try:
         from distributed import Client
     except ImportError:
-        Client = None
-    if Client is not None and isinstance(scheduler, Client):
-        return DaskScheduler(scheduler)
+        pass  # no Dask installed: not a distributed.Client either
+    else:
+        if isinstance(scheduler, Client):
+            return DaskScheduler(scheduler)
     raise SchedulerError(f"scheduler: cannot run trials on a {type(scheduler).__name__}")
 
 

@@ -177,10 +177,11 @@ class TrialSpec:
     band_m: float
     hold_s: float = 0.2
     parameter_set: str | None = None
-    overrides: Pairs = field(default=())
-    law_settings: Pairs = field(default=())
+    # The three groups of settings are given as a mapping (or pairs) and stored as sorted pairs.
+    overrides: Pairs | Mapping[str, Any] = field(default=())
+    law_settings: Pairs | Mapping[str, Any] = field(default=())
     controller_file: str | None = None
-    design_overrides: Pairs | None = None
+    design_overrides: Pairs | Mapping[str, Any] | None = None
     bias: str = "levitated"
     success_criterion: str = "setpoint"
     randomisation: Randomisation = field(default_factory=Randomisation)

@@ -24,7 +24,7 @@ import numpy as np
 from maglev_plant.errors import ParameterError
 from maglev_plant.models import hata_kernels as hk
 from maglev_plant.models.ball import BallModel, BallParameters
-from maglev_plant.models.base import FloatArray
+from maglev_plant.models.base import FloatArray, ParameterSet
 from maglev_plant.models.registry import register_model
 from maglev_plant.params import choice, quantity
 
@@ -81,7 +81,7 @@ class BallHata(BallModel):
     name: ClassVar[str] = "ball_hata"
     command_mode: ClassVar[str] = "voltage"
     input_names: ClassVar[tuple[str, ...]] = ("coil_voltage_v",)
-    params_type: ClassVar[type] = HataParameters
+    params_type: ClassVar[type[ParameterSet]] = HataParameters
     default_parameter_set: ClassVar[str] = "hata1998"
     _rhs = hk.rhs
     _jac = hk.jac

@@ -27,7 +27,7 @@ from numba import njit
 from maglev_plant.errors import ParameterError
 from maglev_plant.models import kernels as kn
 from maglev_plant.models.ball import BallModel, BallParameters
-from maglev_plant.models.base import FloatArray
+from maglev_plant.models.base import FloatArray, ParameterSet
 from maglev_plant.models.registry import register_model
 from maglev_plant.params import quantity
 
@@ -116,7 +116,7 @@ class BallInoue(BallModel):
     name: ClassVar[str] = "ball_inoue"
     command_mode: ClassVar[str] = "current"
     input_names: ClassVar[tuple[str, ...]] = ("coil_current_command_a",)
-    params_type: ClassVar[type] = InoueParameters
+    params_type: ClassVar[type[ParameterSet]] = InoueParameters
     default_parameter_set: ClassVar[str] = "inoue2004_theory"
     _rhs = rhs
     _jac = jac

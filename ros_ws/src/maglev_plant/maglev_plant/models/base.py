@@ -10,10 +10,11 @@ analysis all evaluate one set of equations.
 from __future__ import annotations
 
 import abc
+import dataclasses
 import enum
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -25,7 +26,15 @@ from maglev_plant.models import kernels as kn
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 
-__all__ = ["ModelKernels", "PlantEvent", "PlantModel", "StepResult"]
+__all__ = ["ModelKernels", "ParameterSet", "PlantEvent", "PlantModel", "StepResult"]
+
+
+class ParameterSet(Protocol):
+    """What the model code needs of a model's frozen parameter dataclass (``params_type``)."""
+
+    __dataclass_fields__: ClassVar[dict[str, dataclasses.Field[Any]]]  # a dataclass (as typeshed's DataclassInstance)
+
+    def to_array(self) -> FloatArray: ...
 
 
 class PlantEvent(enum.IntEnum):
@@ -111,7 +120,7 @@ class PlantModel(abc.ABC):
     name: ClassVar[str]
     command_mode: ClassVar[str]  # "current" | "voltage"
     input_names: ClassVar[tuple[str, ...]]
-    params_type: ClassVar[type]
+    params_type: ClassVar[type[ParameterSet]]
     default_parameter_set: ClassVar[str]
     n_channels: ClassVar[int] = 1
     _rhs: ClassVar[Callable[..., Any]]
@@ -121,7 +130,8 @@ class PlantModel(abc.ABC):
     def __init__(self, params: Any, *, source: str = "<direct>") -> None:
         if not isinstance(params, self.params_type):
             raise TypeError(f"params must be {self.params_type.__name__}, not {type(params).__name__}")
-        self.params = params
+        # Any: each model has its own parameter dataclass, and callers read its fields by name.
+        self.params: Any = params
         self.source = source
         self._flat: FloatArray = params.to_array()
 

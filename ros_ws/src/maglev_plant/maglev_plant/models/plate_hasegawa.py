@@ -27,7 +27,7 @@ from maglev_plant.errors import ModelArgumentError, ParameterError
 from maglev_plant.linear import LinearModel
 from maglev_plant.models import kernels as kn
 from maglev_plant.models import plate_kernels as pk
-from maglev_plant.models.base import BoolArray, FloatArray, ModelKernels, PlantEvent, PlantModel
+from maglev_plant.models.base import BoolArray, FloatArray, ModelKernels, ParameterSet, PlantEvent, PlantModel
 from maglev_plant.models.plate_modes import PlateModes, plate_modes
 from maglev_plant.models.registry import register_model
 from maglev_plant.params import count, quantity, sequence, validate_fields
@@ -186,7 +186,7 @@ class PlateHasegawa(PlantModel):
     name: ClassVar[str] = "plate_hasegawa"
     command_mode: ClassVar[str] = "voltage"
     input_names: ClassVar[tuple[str, ...]] = tuple(f"coil_voltage_{c}_v" for c in range(pk.N_PAIRS))
-    params_type: ClassVar[type] = PlateParameters
+    params_type: ClassVar[type[ParameterSet]] = PlateParameters
     default_parameter_set: ClassVar[str] = "hasegawa2006"
     n_channels: ClassVar[int] = pk.N_PAIRS
     _rhs = pk.rhs

@@ -1,0 +1,129 @@
+"""The graph contract: every topic of a maglev rig, its message type, its QoS and its wire codec.
+
+One home for what the nodes agree on. A node, the recorder, a probe in a test and the bag code
+import names from here and never spell a topic, a type or a QoS of their own::
+
+    pub = node.create_publisher(GAP.msg_type, GAP.name, GAP.qos)
+    msg = GAP.wire.decode(raw_bytes)
+
+Names without a leading ``/`` are relative: a rig in a namespace (``--ros-args -r __ns:=/rig1``)
+carries its own copies; ``/clock`` and ``/diagnostics`` are global, as in every ROS 2 graph.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from diagnostic_msgs.msg import DiagnosticArray
+from maglev_interfaces.msg import (
+    CoilCommand,
+    CoilCurrent,
+    ControllerStatus,
+    ExternalForce,
+    GapMeasurement,
+    PlantEvent,
+    PlantState,
+    RigClaim,
+)
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import String
+
+from maglev_plant.wire import WireCodec, fields_of, msgtype_of
+
+#: Per-sample data. Reliable with a deep history: a subscriber that stalls (a recorder process
+#: starting cold) gets every sample re-sent as long as it is less than 1000 samples behind.
+DATA_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+#: Plant events are kept for late joiners (a recorder or an experiment node that starts after a
+#: CONTACT or a SECOND_PLANT still hears it): transient-local, the last 100.
+EVENT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: Experiment records (start/end of a goal, sweep steps): reliable, not kept for late joiners.
+INFO_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+#: The rig claim (:mod:`maglev_plant.rig_claim`). Transient-local with one sample per writer: a node
+#: that matches a plant later gets its claim at once; a dead plant's writer cannot deliver anything,
+#: so a claim heard is a live plant.
+CLAIM_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: /clock and /diagnostics, as rclpy's own defaults for them.
+DEFAULT_QOS = QoSProfile(depth=10)
+
+
+@dataclass(frozen=True)
+class Topic:
+    """One topic of the graph: ``name`` (relative unless it starts with ``/``), ``msg_type``, the
+    ``qos`` its publisher offers, who publishes it, and what it carries."""
+
+    name: str
+    msg_type: type
+    qos: QoSProfile
+    publisher: str
+    description: str
+
+    @property
+    def msgtype(self) -> str:
+        """``pkg/msg/Name``, as rosbag2 and MCAP spell the type."""
+        return msgtype_of(self.msg_type)
+
+
+@dataclass(frozen=True)
+class SampleTopic(Topic):
+    """A per-sample topic (one message per sample index): it also has a codec for raw CDR in and
+    out (:class:`~maglev_plant.wire.WireCodec`), which the hot paths use instead of rclpy's
+    message objects."""
+
+    wire: WireCodec = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "wire", WireCodec(self.msg_type))
+
+
+GAP = SampleTopic("gap", GapMeasurement, DATA_QOS, "plant", "measured gap of each sensor, m")
+COIL_CURRENT = SampleTopic("coil_current", CoilCurrent, DATA_QOS, "plant", "coil currents, A")
+PLANT_STATE = SampleTopic("plant_state", PlantState, DATA_QOS, "plant", "full model state (simulation only)")
+PLANT_EVENTS = Topic("plant_events", PlantEvent, EVENT_QOS, "plant",
+                     "contact, drop, peer timeout, second plant, behind schedule, ...")
+CLOCK = SampleTopic("/clock", Clock, DEFAULT_QOS, "plant", "simulation time")
+DIAGNOSTICS = Topic("/diagnostics", DiagnosticArray, DEFAULT_QOS, "plant", "realtime schedule health, about 1 Hz")
+RIG_CLAIM = Topic("rig_claim", RigClaim, CLAIM_QOS, "plant", "which plant owns the rig on this domain")
+COIL_COMMAND = SampleTopic("coil_command", CoilCommand, DATA_QOS, "controller", "coil current or voltage command")
+CONTROLLER_STATUS = SampleTopic("controller_status", ControllerStatus, DATA_QOS, "controller",
+                          "running law, saturation and command of each sample")
+FORCE = SampleTopic("force", ExternalForce, DATA_QOS, "experiment", "voice-coil forcing of each sample, N")
+EXPERIMENT_INFO = Topic("experiment/info", String, INFO_QOS, "experiment", "JSON record of a goal's start and end")
+EXPERIMENT_SWEEP_STEP = Topic("experiment/sweep_step", String, INFO_QOS, "experiment",
+                              "JSON record of each settled step of a sweep")
+
+#: Every topic of the graph, in the order the README lists them.
+TOPICS: tuple[Topic, ...] = (GAP, COIL_CURRENT, PLANT_STATE, PLANT_EVENTS, CLOCK, DIAGNOSTICS, RIG_CLAIM,
+                             COIL_COMMAND, CONTROLLER_STATUS, FORCE, EXPERIMENT_INFO, EXPERIMENT_SWEEP_STEP)
+#: What a recorder subscribes at start, in this order (its bag's channel order); it may discover more.
+RECORDED_TOPICS: tuple[Topic, ...] = (GAP, COIL_CURRENT, COIL_COMMAND, FORCE, PLANT_STATE, PLANT_EVENTS,
+                                      CONTROLLER_STATUS, CLOCK, EXPERIMENT_INFO, EXPERIMENT_SWEEP_STEP)
+#: Types whose messages carry ``header`` then ``sample_index`` and are published once per sample
+#: (what :func:`maglev_plant.wire_index.sample_index_of` reads; plant events carry a sample index
+#: too, but are not one per sample).
+PER_SAMPLE_TYPES: frozenset[str] = frozenset(
+    t.msgtype for t in TOPICS
+    if isinstance(t, SampleTopic) and list(fields_of(t.msg_type))[:2] == ["header", "sample_index"]
+)
+
+
+def publisher(node: Node, topic: Topic, qos: QoSProfile | None = None) -> Any:
+    """``node``'s publisher of ``topic`` with the contract's QoS (or ``qos``)."""
+    return node.create_publisher(topic.msg_type, topic.name, qos or topic.qos)
+
+
+def subscription(node: Node, topic: Topic, callback: Callable[[Any], None], qos: QoSProfile | None = None,
+                 *, raw: bool = False) -> Any:
+    """``node``'s subscription to ``topic`` with the publisher's QoS (or ``qos``, e.g. a deeper queue);
+    ``raw``: the callback gets the serialized CDR bytes (decode with ``topic.wire``)."""
+    return node.create_subscription(topic.msg_type, topic.name, callback, qos or topic.qos, raw=raw)
+
+__all__ = [
+    "CLAIM_QOS", "CLOCK", "COIL_COMMAND", "COIL_CURRENT", "CONTROLLER_STATUS", "DATA_QOS", "DEFAULT_QOS",
+    "DIAGNOSTICS", "EVENT_QOS", "EXPERIMENT_INFO", "EXPERIMENT_SWEEP_STEP", "FORCE", "GAP", "INFO_QOS",
+    "PER_SAMPLE_TYPES", "PLANT_EVENTS", "PLANT_STATE", "RECORDED_TOPICS", "RIG_CLAIM", "TOPICS", "SampleTopic",
+    "Topic", "publisher", "subscription",
+]  # fmt: skip
