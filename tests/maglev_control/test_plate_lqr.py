@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from maglev_control.robust import hasegawa2006 as hz
 from maglev_control.robust.errors import OptionError
 from maglev_experiments.protocols import ImpulseProtocol
+from maglev_experiments.repro.hasegawa2006 import study
 from maglev_experiments.runner import design, run_loop
 from maglev_plant.models import load_model
 
@@ -34,8 +34,8 @@ def test_lqr_identity_weights_levitate_the_03mm_plate(plate):
 def test_noise_std_scales_with_the_noise(plate):
     lin = plate.linearize()
     controller = design(plate, "lqr", 1000.0, LQR_QI_RI)
-    s1 = hz.noise_std_m(lin, controller, gap_noise_m=1e-6, current_noise_a=1e-4)
-    s2 = hz.noise_std_m(lin, controller, gap_noise_m=2e-6, current_noise_a=2e-4)
+    s1 = study.noise_std_m(lin, controller, gap_noise_m=1e-6, current_noise_a=1e-4)
+    s2 = study.noise_std_m(lin, controller, gap_noise_m=2e-6, current_noise_a=2e-4)
     assert 0 < s1 < 1e-5
     assert s2 == pytest.approx(2 * s1, rel=1e-9)  # linear covariance: std is linear in the noise std
 
@@ -43,7 +43,7 @@ def test_noise_std_scales_with_the_noise(plate):
 def test_tune_lqr_matches_itself(plate):
     lin = plate.linearize()
     target = design(plate, "lqr", 1000.0, {**LQR_QI_RI, "r": 1e-3})
-    res = hz.tune_lqr_to_match_std(lin, target, bounds=(1e-6, 1.0), rel_tol=1e-4)
+    res = study.tune_lqr_to_match_std(lin, target, bounds=(1e-6, 1.0), rel_tol=1e-4)
     assert res.success, res.message
     assert res.std_lqr_m == pytest.approx(res.std_target_m, rel=1e-3)
     assert res.knob == "r" and res.value == pytest.approx(1e-3, rel=0.05)
@@ -56,9 +56,9 @@ def test_tune_lqr_estimator_to_match_mu(plate, tmp_path):
     path = tmp_path / "plate.npz"
     assert design_controller_file("hasegawa2006", "dk", path, max_iter=1)["success"]
     mu = design(plate, "mu", 1000.0, {"controller_file": str(path)})
-    by_r = hz.tune_lqr_to_match_std(plate.linearize(), mu, bounds=(1e-6, 1e3))
+    by_r = study.tune_lqr_to_match_std(plate.linearize(), mu, bounds=(1e-6, 1e3))
     assert not by_r.success and "one sign" in by_r.message
-    res = hz.tune_lqr_to_match_std(plate.linearize(), mu, knob="force_noise_n", bounds=(1e-4, 1e4), rel_tol=1e-3)
+    res = study.tune_lqr_to_match_std(plate.linearize(), mu, knob="force_noise_n", bounds=(1e-4, 1e4), rel_tol=1e-3)
     assert res.success, res.message
     assert res.std_lqr_m == pytest.approx(res.std_target_m, rel=2e-3)
 
@@ -66,6 +66,6 @@ def test_tune_lqr_estimator_to_match_mu(plate, tmp_path):
 def test_tune_lqr_rejects_bad_bounds(plate):
     target = design(plate, "lqr", 1000.0, LQR_QI_RI)
     with pytest.raises(OptionError, match="bounds"):
-        hz.tune_lqr_to_match_std(plate.linearize(), target, bounds=(1.0, 0.1))
+        study.tune_lqr_to_match_std(plate.linearize(), target, bounds=(1.0, 0.1))
     with pytest.raises(OptionError, match="knob"):
-        hz.tune_lqr_to_match_std(plate.linearize(), target, knob="no_such_setting")
+        study.tune_lqr_to_match_std(plate.linearize(), target, knob="no_such_setting")

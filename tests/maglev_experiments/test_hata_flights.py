@@ -12,7 +12,7 @@ from maglev_control.bumpless import initial_state
 from maglev_control.controller import unclipped
 from maglev_control.robust.synthesis import design_controller_file
 from maglev_experiments.protocols.step import StepProtocol
-from maglev_experiments.repro.hata_flights import (
+from maglev_experiments.repro.hata1998.flights import (
     FlightOptions,
     analyze_flight,
     disturbance_voltage_v,

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from maglev_experiments.repro import hasegawa_cases as hc
-from maglev_experiments.repro.hasegawa2006 import PAPER, run
+from maglev_experiments.repro.hasegawa2006 import cases as hc
+from maglev_experiments.repro.hasegawa2006.report import PAPER, run
 from maglev_experiments.runner import design
 
 

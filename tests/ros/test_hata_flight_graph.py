@@ -9,7 +9,7 @@ import pytest
 
 from maglev_control.robust.synthesis import design_controller_file
 from maglev_experiments.analysis.bag_analysis import load_gap
-from maglev_experiments.repro.hata_flights import FlightOptions, fly
+from maglev_experiments.repro.hata1998.flights import FlightOptions, fly
 
 
 @pytest.fixture(scope="module")

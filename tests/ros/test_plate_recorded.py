@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 
 from maglev_control.robust.synthesis import design_controller_file
-from maglev_experiments.repro.hasegawa_bags import plate_parameter_file, record_case
+from maglev_experiments.repro.hasegawa2006.bags import plate_parameter_file, record_case
 from maglev_plant.models import load_model
 
 

@@ -24,6 +24,11 @@ setup(
             "experiment = maglev_plant.entry:experiment",
             "recorder = maglev_plant.entry:recorder",
             "maglev = maglev_experiments.cli.main:main"
-        ]
+        ],
+        # Each paper's mu problems, registered into maglev_control.robust's problem registry.
+        "maglev.mu_problems": [
+            "hata1998 = maglev_experiments.repro.hata1998.problem",
+            "hasegawa2006 = maglev_experiments.repro.hasegawa2006.problem",
+        ],
     },
 )

@@ -8,9 +8,9 @@ import pytest
 
 from maglev_control.errors import LawDesignError
 from maglev_control.robust import get_problem, save_controller_file
-from maglev_control.robust import hasegawa2006 as hz
 from maglev_control.robust.errors import OptionError
 from maglev_experiments.protocols import ImpulseProtocol
+from maglev_experiments.repro.hasegawa2006 import problem as hz
 from maglev_experiments.runner import design, run_loop
 from maglev_plant.models import load_model
 

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from maglev_control.robust import UnknownNameError, freqresp, get_problem, list_problems
-from maglev_control.robust.hata1998 import SPREADS, hata_nominal, w_add, w_coil
 from maglev_control.robust.systems import lft_upper_matrix
+from maglev_experiments.repro.hata1998.problem import SPREADS, hata_nominal, w_add, w_coil
 
 
 def test_problems_are_registered_by_name():

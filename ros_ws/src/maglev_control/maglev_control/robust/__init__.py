@@ -1,6 +1,7 @@
 """ROS-free robust control: mu analysis (mixed D,G upper and certified lower bounds),
-H-infinity synthesis with pre-checks, D-K and D,G-K iteration, Hata (1998) problems,
-order reduction and controller files.
+H-infinity synthesis with pre-checks, D-K and D,G-K iteration, a registry of mu problems (the
+papers' problems register themselves from ``maglev_experiments.repro``), order reduction and
+controller files.
 
 Heavy submodules are imported lazily by their own modules; this package exposes the
 public API in one place.

@@ -4,7 +4,9 @@ A ``MuProblem`` holds ``P`` with inputs ``[w (uncertainty), d (performance), u]`
 outputs ``[z (uncertainty), e (performance), y]``, the structure of ``diag(Delta, Delta_perf)``
 (the performance block is the last block), the nominal loop ``u -> y`` and the operating
 point the linearisation belongs to. Problems are registered by name (``register_problem``)
-and built on demand (``get_problem``), so the plant model is loaded only when needed.
+and built on demand (``get_problem``), so the plant model is loaded only when needed. Packages
+register theirs through the ``maglev.mu_problems`` entry-point group (:data:`ENTRY_POINT_GROUP`),
+loaded on the first lookup.
 """
 
 from __future__ import annotations
@@ -106,8 +108,20 @@ def get_problem(name: str) -> MuProblem:
     return builder()
 
 
+#: Entry-point group through which packages register problems: each entry names a module whose
+#: import calls :func:`register_problem` (``maglev_experiments`` registers the papers' problems).
+ENTRY_POINT_GROUP = "maglev.mu_problems"
+_loaded_entry_points = False
+
+
 def _load_builtin() -> None:
-    from maglev_control.robust import (
-        hasegawa2006,  # noqa: F401  (registers the Hasegawa plate problem)
-        hata1998,  # noqa: F401  (registers the Hata problems)
-    )
+    """Import every module of the ``maglev.mu_problems`` entry-point group once (plugins in the
+    Python sense: this package names none of them, and depends on none)."""
+    global _loaded_entry_points
+    if _loaded_entry_points:
+        return
+    _loaded_entry_points = True
+    from importlib.metadata import entry_points
+
+    for entry in entry_points(group=ENTRY_POINT_GROUP):
+        entry.load()

@@ -8,7 +8,7 @@ stability / performance mu plots (complex and mixed, both bounds), crossover fre
 (Table 7.5.2) and the worst-case gain curve (Fig. 9.1). Each controller is written as a
 controller file under ``controllers/``; ``K_add``, ``K_mu`` (reduced to 18), ``K_mu-mix`` and the
 D,G-K design are then flown on the ``ball_hata`` plant node through the ROS graph
-(:mod:`maglev_experiments.repro.hata_flights`: chapter 8's set points and 2.85 x weight steps,
+(:mod:`maglev_experiments.repro.hata1998.flights`: chapter 8's set points and 2.85 x weight steps,
 bags under ``bags/``). ``report.md`` puts the thesis's numbers next to ours.
 """
 
@@ -68,7 +68,7 @@ FLOWN = ("K_add", "K_mu_18", "K_mu_mix", "K_dgk")  # chapter 8 flew K_add, K_mu 
 def _fly_all(results: dict[str, Any], out: Path, timings: dict[str, float]) -> dict[str, Any]:
     import sys
 
-    from maglev_experiments.repro.hata_flights import THESIS_TABLE_8_2, FlightOptions, fly
+    from maglev_experiments.repro.hata1998.flights import THESIS_TABLE_8_2, FlightOptions, fly
 
     flights: dict[str, Any] = {"thesis_K_mu": THESIS_TABLE_8_2, "options": FlightOptions().__dict__}
     for name in FLOWN:
@@ -95,8 +95,8 @@ def run(out_dir: Path, *, flights: bool = True) -> dict[str, Any]:
         smallest_robust_order,
         worst_case_gain,
     )
-    from maglev_control.robust.hata1998 import THESIS_REFERENCE
     from maglev_control.robust.plots import plot_bounds, plot_worst_case
+    from maglev_experiments.repro.hata1998.problem import THESIS_REFERENCE
 
     out = Path(out_dir)
     (out / "controllers").mkdir(parents=True, exist_ok=True)

@@ -26,12 +26,8 @@ from maglev_experiments.orbits import (
 )
 from maglev_experiments.orbits.output import plot_diagram, plot_multipliers, plot_response, write_json
 from maglev_experiments.orbits.spectra import Spectrum, attractor, spectrum
+from maglev_experiments.repro.inoue2004.paper import ALPHAS, F0_MAIN_N, F0_SUPER_N, F0S_N, PAPER_ALPHA_LIMIT, PARAMS
 
-PARAMS = "inoue2004_theory"
-F0_MAIN_N, F0_SUPER_N = 0.98, 3.92  # Figs. 3-6 and 7-8
-PAPER_ALPHA_LIMIT = 0.013  # section 4
-ALPHAS = (0.005, 0.008, 0.010, 0.011, 0.012)  # Fig. 9(a)
-F0S_N = (0.98, 1.96, 2.94, 3.92)  # Fig. 9(b), alpha = 0.008
 ESCAPE_M = 5.25e-3  # a peak deviation beyond X0 (gap < 0 or > 2 X0): levitation is lost
 JUMP_FRACTION = 0.7  # a down sweep has jumped when its peak falls below this x the amplitude at the PD
 

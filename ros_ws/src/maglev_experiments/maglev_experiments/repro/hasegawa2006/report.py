@@ -17,9 +17,11 @@ from typing import Any
 
 import numpy as np
 
-from maglev_experiments.repro import hasegawa_cases as hc
-from maglev_experiments.repro.hasegawa_plots import plot_transients, plot_weights
-from maglev_experiments.repro.hasegawa_report import report_text
+from maglev_experiments.repro.hasegawa2006 import cases as hc
+from maglev_experiments.repro.hasegawa2006 import problem as hz
+from maglev_experiments.repro.hasegawa2006 import study
+from maglev_experiments.repro.hasegawa2006.plots import plot_transients, plot_weights
+from maglev_experiments.repro.hasegawa2006.report_text import report_text
 from maglev_experiments.runner import design
 from maglev_experiments.trials import ImpulseSpec, Randomisation, TrialSpec, run_trials
 
@@ -38,8 +40,6 @@ def _case(law: str, thickness_m: float) -> str:
 
 
 def _designs(out: Path, dk_iterations: int, rate_hz: float) -> tuple[dict[str, Any], dict[str, Any]]:
-    from maglev_control.robust import hasegawa2006 as hz
-
     path = out / "controllers" / "plate_mu.npz"
     path.parent.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
@@ -60,8 +60,8 @@ def _designs(out: Path, dk_iterations: int, rate_hz: float) -> tuple[dict[str, A
     if mu.success and mu.path is not None:
         controllers["mu"] = design(nominal, "mu", rate_hz, {"controller_file": str(mu.path)})
         # sec. 6.2: an LQR whose 0.3 mm centre std equals mu's (R scaling cannot: its estimator is the knob)
-        tuning = hz.tune_lqr_to_match_std(nominal.linearize(), controllers["mu"], knob="force_noise_n",
-                                          bounds=(1e-4, 1e4), rate_hz=rate_hz, base_settings=hc.LQR_SETTINGS)
+        tuning = study.tune_lqr_to_match_std(nominal.linearize(), controllers["mu"], knob="force_noise_n",
+                                             bounds=(1e-4, 1e4), rate_hz=rate_hz, base_settings=hc.LQR_SETTINGS)
         info["lqr_std_matching"] = {"success": tuning.success, "message": tuning.message, "knob": tuning.knob,
                                     "value": tuning.value, "std_lqr_m": tuning.std_lqr_m,
                                     "std_mu_m": tuning.std_target_m}
@@ -73,8 +73,6 @@ def _designs(out: Path, dk_iterations: int, rate_hz: float) -> tuple[dict[str, A
 
 
 def _weights(out: Path) -> dict[str, str]:
-    from maglev_control.robust import hasegawa2006 as hz
-
     return {
         "fig7": str(plot_weights(out / "fig7_wzm.png", [hz.wzm()[0], hz.wzm()[4]], ["Wzm1..4", "Wzm5"],
                                  "Fig. 7: performance weights Wzm (eq. 11)")),
@@ -181,7 +179,7 @@ def run(out_dir: str | Path, *, trials: int = 20, scheduler: Any = "local", work
                           "min_drift_failure": min(drift[False], default=None)}
     summary["cases"] = cases
     if record:
-        from maglev_experiments.repro.hasegawa_bags import record_all
+        from maglev_experiments.repro.hasegawa2006.bags import record_all
 
         summary["recorded"] = record_all(out, mu_file, sizing.impulse_v_s, pulse_s, at_s, duration_s, rate_hz)
     summary["message"] = "ok"

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from maglev_experiments.repro import hasegawa_cases as hc
+from maglev_experiments.repro.hasegawa2006 import cases as hc
 
 
 def plate_parameter_file(out_dir: Path, thickness_m: float) -> Path:

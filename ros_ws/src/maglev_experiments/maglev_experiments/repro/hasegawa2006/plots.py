@@ -8,7 +8,7 @@ from pathlib import Path
 import control as ct
 import numpy as np
 
-from maglev_experiments.repro.hasegawa_cases import Transient
+from maglev_experiments.repro.hasegawa2006.cases import Transient
 
 __all__ = ["plot_transients", "plot_weights"]
 
