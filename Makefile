@@ -4,8 +4,9 @@ SHELL := /bin/bash
 ROOT := $(abspath $(dir $(lastword $(MAKEFILE_LIST))))
 ENV := source $(ROOT)/scripts/env.sh &&
 PYTEST_ARGS ?=
+MYPY := python -m mypy --config-file mypy.ini -p maglev_plant -p maglev_control -p maglev_experiments
 
-.PHONY: setup demo test bench lint clean
+.PHONY: setup demo test typecheck bench lint clean
 
 setup:
 	@bash $(ROOT)/scripts/setup_env.sh
@@ -14,7 +15,10 @@ demo: setup
 	@$(ENV) $(ROOT)/bin/maglev demo
 
 test: setup
-	@$(ENV) cd $(ROOT) && ruff check --quiet ros_ws/src tests bench && python -m pytest -q $(PYTEST_ARGS) tests
+	@$(ENV) cd $(ROOT) && ruff check --quiet ros_ws/src tests bench && $(MYPY) && python -m pytest -q $(PYTEST_ARGS) tests
+
+typecheck: setup
+	@$(ENV) cd $(ROOT) && $(MYPY)
 
 bench: setup
 	@$(ENV) cd $(ROOT) && python bench/run_all.py

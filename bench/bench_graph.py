@@ -16,10 +16,10 @@ from rclpy.context import Context
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64
 
-from maglev_experiments.cli.graph import executable
-from maglev_experiments.graph import GraphOptions, run_graph
-from maglev_experiments.runner import design, run_loop
-from maglev_experiments.runner_compiled import compile_loop
+from maglev_experiments.cli.up import executable
+from maglev_experiments.rig.graph import GraphOptions, run_graph
+from maglev_experiments.simulation.compiled import compile_loop
+from maglev_experiments.simulation.runner import design, run_loop
 from maglev_plant.models import load_model
 from maglev_plant.plant_node import PlantNode
 from maglev_plant.ros_spin import make_executor, spin_until

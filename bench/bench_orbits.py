@@ -13,7 +13,7 @@ import json
 import statistics
 import time
 
-from maglev_experiments.orbits import DiagramOptions, LoopSpec, build_loop, diagram, response_curve
+from maglev_experiments.simulation.orbits import DiagramOptions, LoopSpec, build_loop, diagram, response_curve
 
 
 def timed(fn, repeat: int) -> tuple[float, float, object]:

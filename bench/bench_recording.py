@@ -25,10 +25,10 @@ import rclpy
 from rclpy.context import Context
 from rclpy.parameter import Parameter
 
-from maglev_experiments.experiment_node import ExperimentNode
-from maglev_experiments.graph import GraphOptions, build_rig
+from maglev_experiments.nodes.experiment import ExperimentNode
+from maglev_experiments.nodes.recorder import RecorderNode, report_dict
 from maglev_experiments.protocols import HarmonicProtocol
-from maglev_experiments.recorder_node import RecorderNode, report_dict
+from maglev_experiments.rig.graph import GraphOptions, build_rig
 from maglev_plant.ros_spin import make_executor, spin_until
 
 RATE_HZ = 1000.0
@@ -45,7 +45,7 @@ def run(seconds: float, recorder: str, bag: Path) -> dict:
             [
                 sys.executable,
                 "-m",
-                "maglev_experiments.recorder_node",
+                "maglev_experiments.nodes.recorder",
                 "--ros-args",
                 "-p",
                 f"bag_dir:={bag}",

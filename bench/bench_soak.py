@@ -24,8 +24,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from maglev_experiments.cli.graph import executable
-from maglev_experiments.param_client import ParamClient
+from maglev_experiments.cli.up import executable
+from maglev_experiments.rig.param_client import ParamClient
 
 
 def rss_mib(pid: int) -> float:

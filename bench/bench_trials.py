@@ -14,8 +14,8 @@ import statistics
 import sys
 import time
 
-from maglev_experiments.trials import ImpulseSpec, LocalPoolScheduler, Randomisation, TrialSpec, run_trials
-from maglev_experiments.trials.run import run_trial
+from maglev_experiments.simulation.trials import ImpulseSpec, LocalPoolScheduler, Randomisation, TrialSpec, run_trials
+from maglev_experiments.simulation.trials.run import run_trial
 
 SPEC = TrialSpec(
     model="ball_hata", law="lqr", rate_hz=1000.0, duration_s=1.0,

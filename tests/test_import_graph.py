@@ -127,7 +127,7 @@ def test_the_cycle_finder_finds_a_cycle() -> None:
 
 def test_every_package_module_is_read() -> None:
     graph = import_graph()
-    nodes = {"maglev_plant.plant_node", "maglev_control.controller_node", "maglev_experiments.recorder_node"}
+    nodes = {"maglev_plant.plant_node", "maglev_control.controller_node", "maglev_experiments.nodes.recorder"}
     assert nodes <= set(graph)
     assert "maglev_plant.graph_contract" in graph["maglev_plant.plant_node"]
 

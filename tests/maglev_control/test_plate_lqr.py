@@ -8,7 +8,7 @@ import pytest
 from maglev_control.robust.errors import OptionError
 from maglev_experiments.protocols import ImpulseProtocol
 from maglev_experiments.repro.hasegawa2006 import study
-from maglev_experiments.runner import design, run_loop
+from maglev_experiments.simulation.runner import design, run_loop
 from maglev_plant.models import load_model
 
 # Q = I on [xi, xi', i] (state kinds position, velocity, current), R = I on the pair voltages

@@ -18,7 +18,7 @@ from maglev_experiments.repro.hata1998.flights import (
     disturbance_voltage_v,
     flight_programme,
 )
-from maglev_experiments.runner import design, run_loop
+from maglev_experiments.simulation.runner import design, run_loop
 from maglev_plant.models import load_model
 
 RATE_HZ = 5000.0

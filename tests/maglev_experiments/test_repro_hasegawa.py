@@ -7,7 +7,7 @@ import pytest
 
 from maglev_experiments.repro.hasegawa2006 import cases as hc
 from maglev_experiments.repro.hasegawa2006.report import PAPER, run
-from maglev_experiments.runner import design
+from maglev_experiments.simulation.runner import design
 
 
 @pytest.fixture(scope="module")

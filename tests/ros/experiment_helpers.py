@@ -9,8 +9,8 @@ import numpy as np
 
 from maglev_experiments.bags import read_topic_arrays
 from maglev_experiments.cli.experiment import derived_parameter_set
-from maglev_experiments.graph import GraphOptions
-from maglev_experiments.session import SessionOptions
+from maglev_experiments.rig.graph import GraphOptions
+from maglev_experiments.rig.session import SessionOptions
 
 
 def options(

@@ -20,7 +20,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from maglev_interfaces.msg import ControllerStatus, PlantEvent
 
-from maglev_experiments.cli.graph import executable
+from maglev_experiments.cli.up import executable
 from maglev_plant.graph_contract import CONTROLLER_STATUS, DIAGNOSTICS, GAP, PLANT_EVENTS, subscription
 from maglev_plant.process import STOP_DEADLINE_S
 from maglev_plant.ros_spin import make_executor, spin_until

@@ -18,11 +18,11 @@ from rclpy.action import ActionClient
 from rosbags.highlevel import AnyReader
 from std_msgs.msg import String
 
-from maglev_experiments.cli.graph import executable
-from maglev_experiments.experiment_node import ExperimentNode
+from maglev_experiments.cli.up import executable
+from maglev_experiments.nodes.experiment import ExperimentNode
 from maglev_experiments.protocols import ProtocolError, protocol_from_dict
-from maglev_experiments.runner import design, run_loop
-from maglev_experiments.session import run_experiment
+from maglev_experiments.rig.session import run_experiment
+from maglev_experiments.simulation.runner import design, run_loop
 from maglev_plant.models import load_model
 from maglev_plant.ros_spin import make_executor, spin_until
 

@@ -7,14 +7,14 @@ import math
 import numpy as np
 import pytest
 
-from maglev_experiments.experiment_run import (
+from maglev_experiments.protocols import HarmonicProtocol, ProtocolError, SetpointProtocol, SweepProtocol
+from maglev_experiments.protocols.experiment_run import (
     ExperimentRun,
     StepReport,
     first_sample_at,
     protocol_from_goal,
     samples_for,
 )
-from maglev_experiments.protocols import HarmonicProtocol, ProtocolError, SetpointProtocol, SweepProtocol
 
 RATE_HZ = 1000.0
 

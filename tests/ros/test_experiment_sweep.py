@@ -8,10 +8,10 @@ from experiment_helpers import options, per_sample, unclipped_params
 
 from maglev_experiments.analysis import GapSeries, analyze_bag, analyze_sweep
 from maglev_experiments.bags import bag_info
-from maglev_experiments.experiment_run import samples_for
 from maglev_experiments.protocols import protocol_from_dict
-from maglev_experiments.runner import design, run_loop
-from maglev_experiments.session import run_experiment, run_experiments
+from maglev_experiments.protocols.experiment_run import samples_for
+from maglev_experiments.rig.session import run_experiment, run_experiments
+from maglev_experiments.simulation.runner import design, run_loop
 from maglev_plant.models import load_model
 
 RATE_HZ = 1000.0

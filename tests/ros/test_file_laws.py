@@ -10,7 +10,7 @@ from rclpy.parameter import Parameter
 
 from maglev_control.controller_node import ControllerNode
 from maglev_control.robust.synthesis import design_controller_file
-from maglev_experiments.graph import GraphOptions, Switch, run_graph
+from maglev_experiments.rig.graph import GraphOptions, Switch, run_graph
 from maglev_plant.models import load_model
 
 

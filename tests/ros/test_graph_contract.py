@@ -5,9 +5,9 @@ from __future__ import annotations
 import pytest
 from rclpy.parameter import Parameter
 
-from maglev_experiments.experiment_node import ExperimentNode
-from maglev_experiments.graph import GraphOptions, build_rig
-from maglev_experiments.recorder_node import GRAPH_TOPICS
+from maglev_experiments.nodes.experiment import ExperimentNode
+from maglev_experiments.nodes.recorder import GRAPH_TOPICS
+from maglev_experiments.rig.graph import GraphOptions, build_rig
 from maglev_plant.graph_contract import TOPICS, SampleTopic
 from maglev_plant.ros_spin import close_graph, make_executor, spin_until
 

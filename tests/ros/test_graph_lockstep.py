@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from maglev_experiments.forcing import ForcingNode
-from maglev_experiments.graph import GraphOptions, Switch, run_graph
+from maglev_experiments.nodes.forcing import ForcingNode
 from maglev_experiments.protocols import ImpulseProtocol
-from maglev_experiments.runner import design, run_loop
+from maglev_experiments.rig.graph import GraphOptions, Switch, run_graph
+from maglev_experiments.simulation.runner import design, run_loop
 from maglev_plant.models import load_model
 
 RATE_HZ = 1000.0

@@ -6,7 +6,7 @@ import subprocess
 
 import pytest
 
-from maglev_experiments.cli.graph import executable
+from maglev_experiments.cli.up import executable
 
 CASES = {
     "plant: a text for a number": (("maglev_plant", "plant"), ["-p", "rate_hz:=fast"], "rate_hz"),

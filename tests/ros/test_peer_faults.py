@@ -12,11 +12,12 @@ import json
 import rclpy
 from maglev_interfaces.action import RunExperiment
 from maglev_interfaces.msg import PlantEvent
-from node_processes import EVENT_TIMEOUT_S, LOCKSTEP_RIG, START_TIMEOUT_S, cpu_seconds, rig_whose_controller_was_killed
+from node_processes import LOCKSTEP_RIG, START_TIMEOUT_S, cpu_seconds, rig_whose_controller_was_killed
 from rclpy.action import ActionClient
 
 RIG = LOCKSTEP_RIG
 PEER_TIMEOUT = "peer_timeout_s:=1.0"
+INFO_LOG = ("--ros-args", "--log-level", "maglev_experiment:=info")  # its goal log, for a failure message
 
 
 def test_controller_killed_plant_with_duration_exits_with_the_fault(procs, probe) -> None:
@@ -47,34 +48,51 @@ def test_controller_killed_plant_without_duration_waits_idle(procs, probe) -> No
 
 
 def _goal_client(ros_context, executor) -> ActionClient:
-    """An action client made before the experiment node starts: the node then learns of it in its
-    first discovery. (Made after, the node may not yet have matched its response reader when the goal
-    arrives, and rmw_fastrtps drops the response: the goal never completes, seen on a loaded machine.)"""
+    """An action client made before the experiment node starts, so the node learns of it in its
+    first discovery rather than while the goal is in flight."""
     node = rclpy.create_node("test_action_client", context=ros_context)
     executor.add_node(node)
     return ActionClient(node, RunExperiment, "run_experiment")
 
 
-def _send_goal(client: ActionClient, executor, params: dict) -> object:
-    """Send a harmonic goal and wait until it runs (its feedback reports progress)."""
+#: One goal request waits this long for its response before it is sent again (s).
+GOAL_RESPONSE_S = 10.0
+GOAL_ATTEMPTS = 3
+
+
+def _send_goal(client: ActionClient, executor, params: dict, procs=None, experiment=None) -> object:
+    """Send a harmonic goal and wait until it runs (its feedback reports progress).
+
+    A goal request can go unanswered at start-up (seen 2 times in about 30 runs of the suite on a
+    loaded machine, with nothing in the experiment node's log: the request or its response lost
+    between discovery and matching -- ``server_is_ready`` reads the graph, not the matching; see
+    rclpy issue 1123 and rmw_fastrtps' response dropped to an unmatched reader). A client sends it
+    again, as any action client must; a second acceptance of a lost first one would be refused
+    ("already running") and fail the test below, so this cannot hide a goal that ran twice.
+    """
     from maglev_plant.ros_spin import spin_until
 
     assert spin_until(executor, client.server_is_ready, timeout_s=START_TIMEOUT_S)
     feedback: list[float] = []
-    goal = client.send_goal_async(RunExperiment.Goal(protocol="harmonic", params_json=json.dumps(params)),
-                                  feedback_callback=lambda fb: feedback.append(fb.feedback.progress))
-    assert spin_until(executor, goal.done, timeout_s=EVENT_TIMEOUT_S) and goal.result().accepted
+    for _ in range(GOAL_ATTEMPTS):
+        goal = client.send_goal_async(RunExperiment.Goal(protocol="harmonic", params_json=json.dumps(params)),
+                                      feedback_callback=lambda fb: feedback.append(fb.feedback.progress))
+        if spin_until(executor, goal.done, timeout_s=GOAL_RESPONSE_S):
+            break
+    log = "" if procs is None or experiment is None else procs.stderr(experiment)[-2000:]
+    assert goal.done() and goal.result().accepted, f"no goal accepted in {GOAL_ATTEMPTS} requests:\n{log}"
     assert spin_until(executor, lambda: any(p > 0 for p in feedback), timeout_s=START_TIMEOUT_S), "it runs"
     return goal.result()
 
 
 def test_plant_killed_mid_experiment_aborts_the_goal(procs, probe, ros_context) -> None:
     client = _goal_client(ros_context, probe.executor)
-    experiment = procs.start("experiment", PEER_TIMEOUT)
+    experiment = procs.start("experiment", PEER_TIMEOUT, args=INFO_LOG)
     procs.start("controller", *RIG)
     plant = procs.start("plant", *RIG)
     assert probe.wait_for(lambda: len(probe.statuses) >= 50, START_TIMEOUT_S)
-    handle = _send_goal(client, probe.executor, {"freq_hz": 12.0, "amplitude_n": 0.1, "n_periods": 10000})
+    handle = _send_goal(client, probe.executor, {"freq_hz": 12.0, "amplitude_n": 0.1, "n_periods": 10000},
+                        procs, experiment)
     result = handle.get_result_async()
     plant.kill()
     plant.wait()
@@ -86,11 +104,11 @@ def test_plant_killed_mid_experiment_aborts_the_goal(procs, probe, ros_context) 
 
 def test_experiment_node_killed_plant_times_out_waiting_for_force(procs, probe, ros_context) -> None:
     client = _goal_client(ros_context, probe.executor)
-    experiment = procs.start("experiment")
+    experiment = procs.start("experiment", args=INFO_LOG)
     procs.start("controller", *RIG)
     plant = procs.start("plant", *RIG, PEER_TIMEOUT, "duration_s:=600.0")
     assert probe.wait_for(lambda: len(probe.statuses) >= 50, START_TIMEOUT_S)
-    _send_goal(client, probe.executor, {"freq_hz": 12.0, "amplitude_n": 0.1, "n_periods": 10000})
+    _send_goal(client, probe.executor, {"freq_hz": 12.0, "amplitude_n": 0.1, "n_periods": 10000}, procs, experiment)
     experiment.kill()  # mid-run: the plant waits for its force
     experiment.wait()
     event = probe.wait_for_event(PlantEvent.PEER_TIMEOUT)

@@ -9,9 +9,9 @@ from rclpy.parameter import Parameter
 
 from maglev_control.controller_node import ControllerNode
 from maglev_control.robust.synthesis import design_controller_file
-from maglev_experiments.graph import GraphOptions, Switch, run_graph
 from maglev_experiments.repro.hasegawa2006.problem import design_plate_mu
-from maglev_experiments.runner import design, run_loop
+from maglev_experiments.rig.graph import GraphOptions, Switch, run_graph
+from maglev_experiments.simulation.runner import design, run_loop
 from maglev_plant.models import load_model
 
 RATE_HZ = 1000.0

@@ -13,8 +13,8 @@ import pytest
 from maglev_interfaces.msg import ControllerStatus
 from node_processes import stacks_of
 
-from maglev_experiments.cli.graph import executable
-from maglev_experiments.param_client import ParamClient
+from maglev_experiments.cli.up import executable
+from maglev_experiments.rig.param_client import ParamClient
 from maglev_plant.graph_contract import DATA_QOS
 from maglev_plant.process import STOP_DEADLINE_S
 from maglev_plant.ros_spin import make_executor, spin_until

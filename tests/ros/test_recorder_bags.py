@@ -11,7 +11,7 @@ from rosbags.rosbag2 import Reader
 
 from maglev_experiments.bags import parse_custom_data
 from maglev_experiments.bags.manifest import read_manifest
-from maglev_experiments.session import run_experiment
+from maglev_experiments.rig.session import run_experiment
 
 RATE_HZ = 1000.0
 IMPULSE = {"impulse": 0.002, "pulse_s": 0.002, "at_s": 0.1, "duration_s": 1.0}
@@ -83,7 +83,7 @@ def test_mcap_ros2_reader_decodes_every_message(recorded) -> None:
 
 def test_existing_bag_is_refused_with_its_path(ros_context, tmp_path) -> None:
     from maglev_experiments.bags.errors import BagFormatError
-    from maglev_experiments.recorder_node import RecorderNode
+    from maglev_experiments.nodes.recorder import RecorderNode
 
     (tmp_path / "taken").mkdir()
     with pytest.raises(BagFormatError, match=r"taken.*exists already"):
@@ -95,7 +95,7 @@ def test_recorder_logs_each_topic_once_when_its_first_message_arrives(ros_contex
     import rclpy
     from maglev_interfaces.msg import GapMeasurement
 
-    from maglev_experiments.recorder_node import RecorderNode
+    from maglev_experiments.nodes.recorder import RecorderNode
     from maglev_plant.graph_contract import DATA_QOS
     from maglev_plant.ros_spin import close_graph, make_executor, spin_until
 

@@ -12,9 +12,9 @@ import numpy as np
 import rclpy
 from rosbags.highlevel import AnyReader
 
-from maglev_experiments.forcing import ForcingNode
-from maglev_experiments.graph import GraphOptions, run_graph
+from maglev_experiments.nodes.forcing import ForcingNode
 from maglev_experiments.protocols import HarmonicProtocol
+from maglev_experiments.rig.graph import GraphOptions, run_graph
 from maglev_plant.ros_spin import make_executor, spin_until
 
 RATE_HZ = 1000.0
@@ -37,7 +37,7 @@ def test_sigkill_then_repair_gives_a_readable_bag(tmp_path, ros_context) -> None
         [
             sys.executable,
             "-m",
-            "maglev_experiments.recorder_node",
+            "maglev_experiments.nodes.recorder",
             "--ros-args",
             "-p",
             f"bag_dir:={bag}",

@@ -11,7 +11,7 @@ from maglev_control.robust import get_problem, save_controller_file
 from maglev_control.robust.errors import OptionError
 from maglev_experiments.protocols import ImpulseProtocol
 from maglev_experiments.repro.hasegawa2006 import problem as hz
-from maglev_experiments.runner import design, run_loop
+from maglev_experiments.simulation.runner import design, run_loop
 from maglev_plant.models import load_model
 
 
@@ -95,7 +95,7 @@ def test_wrong_dimension_file_rejected(tmp_path):
 def test_generic_design_command_writes_a_plate_file(tmp_path) -> None:
     # `maglev mu design hasegawa2006 --method dk --out F`: the problem's own export writes the 10-input file
     from maglev_control.robust.synthesis import design_controller_file
-    from maglev_experiments.runner import design
+    from maglev_experiments.simulation.runner import design
     from maglev_plant.models import load_model
 
     path = tmp_path / "plate.npz"

@@ -60,7 +60,7 @@ def test_ctrl_c_is_one_line(capsys, monkeypatch):
 
 def test_which_errors_are_the_users():
     from maglev_control.errors import UnknownLawError
-    from maglev_experiments.param_client import ParamClientError
+    from maglev_experiments.rig.param_client import ParamClientError
     from maglev_plant.errors import UnknownModelError
 
     for exc in (UnknownModelError("no plant model"), UnknownLawError("x", ["pd"]), ParamClientError("no node"),

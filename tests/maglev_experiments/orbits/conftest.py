@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from maglev_experiments.orbits import LoopSpec, build_loop
+from maglev_experiments.simulation.orbits import LoopSpec, build_loop
 
 INOUE = LoopSpec("ball_inoue", "inoue2004_theory", "pd", f0_n=0.98)
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from maglev_experiments.orbits.system import ForcedSystem
+from maglev_experiments.simulation.orbits.system import ForcedSystem
 
 
 @nb.njit(cache=True)

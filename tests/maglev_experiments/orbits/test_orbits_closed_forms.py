@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from orbit_fixtures import duffing, duffing_field, duffing_jac, linear_response
 
-from maglev_experiments.orbits import (
+from maglev_experiments.simulation.orbits import (
     ContinuationOptions,
     ForcedSystem,
     ShootingOptions,

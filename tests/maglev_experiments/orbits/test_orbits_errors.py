@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from orbit_fixtures import duffing
 
-from maglev_experiments.orbits import (
+from maglev_experiments.simulation.orbits import (
     ContinuationOptions,
     DiagramOptions,
     LoopSpec,
@@ -18,7 +18,7 @@ from maglev_experiments.orbits import (
     solve_orbit,
     stability_limit,
 )
-from maglev_experiments.orbits.bifurcations import switch_period_doubling
+from maglev_experiments.simulation.orbits.bifurcations import switch_period_doubling
 
 
 @pytest.mark.parametrize(

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from maglev_control import get_law
-from maglev_experiments.orbits import (
+from maglev_experiments.simulation.orbits import (
     DiagramOptions,
     LoopSpec,
     UnsupportedOperationError,
@@ -20,8 +20,8 @@ from maglev_experiments.orbits import (
     solve_orbit,
     stability_limit,
 )
-from maglev_experiments.orbits.bifurcations import shift_distance
-from maglev_experiments.orbits.loop import closed_loop_kernels, dims_of
+from maglev_experiments.simulation.orbits.bifurcations import shift_distance
+from maglev_experiments.simulation.orbits.loop_field import closed_loop_kernels, dims_of
 from maglev_plant.models import load_model
 
 # Inoue eq. (10), SI

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from orbit_fixtures import duffing, linear_response, van_der_pol
 
-from maglev_experiments.orbits import continue_in_parameter
+from maglev_experiments.simulation.orbits import continue_in_parameter
 
 W0 = 2 * np.pi
 

@@ -9,8 +9,8 @@ import pytest
 from trial_fixtures import hata_spec, inoue_spec
 
 from maglev_experiments.protocols import ImpulseProtocol
-from maglev_experiments.runner import design, run_loop
-from maglev_experiments.trials import (
+from maglev_experiments.simulation.runner import design, run_loop
+from maglev_experiments.simulation.trials import (
     FailureReason,
     ImpulseSpec,
     Randomisation,

@@ -7,7 +7,7 @@ import os
 import pytest
 from trial_fixtures import hata_spec
 
-from maglev_experiments.trials import (
+from maglev_experiments.simulation.trials import (
     LocalPoolScheduler,
     SchedulerError,
     TrialResult,

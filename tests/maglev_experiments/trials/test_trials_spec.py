@@ -7,7 +7,7 @@ import json
 import pytest
 from trial_fixtures import hata_spec
 
-from maglev_experiments.trials import ImpulseSpec, Randomisation, TrialSpec, TrialSpecError
+from maglev_experiments.simulation.trials import ImpulseSpec, Randomisation, TrialSpec, TrialSpecError
 
 
 def test_json_round_trip_gives_an_equal_spec() -> None:

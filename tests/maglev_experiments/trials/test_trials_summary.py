@@ -8,7 +8,7 @@ import json
 import pytest
 from trial_fixtures import hata_spec
 
-from maglev_experiments.trials import (
+from maglev_experiments.simulation.trials import (
     FailureReason,
     TrialConditions,
     TrialResult,
@@ -70,7 +70,7 @@ def test_progress_to_a_log_file_is_a_line_per_tenth() -> None:
     import io
     from types import SimpleNamespace
 
-    from maglev_experiments.trials import ProgressBar
+    from maglev_experiments.simulation.trials import ProgressBar
 
     log = io.StringIO()  # not a terminal: no carriage returns
     bar = ProgressBar(stream=log)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from maglev_experiments.trials import ImpulseSpec, Randomisation, TrialSpec
+from maglev_experiments.simulation.trials import ImpulseSpec, Randomisation, TrialSpec
 
 # Every randomisation on: 1 um gap noise, +-50 um offsets, one sample of jitter, +-5 % resistance.
 HATA_RANDOM = Randomisation(sensor_noise_std_m=1e-6, initial_gap_offset_m=50e-6, impulse_jitter_samples=1.0,

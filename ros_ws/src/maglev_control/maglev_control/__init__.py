@@ -1,15 +1,15 @@
 """ROS-free controller core: linear laws, their registry, the runtime and nominal analysis."""
 
 from maglev_control import laws as _laws  # noqa: F401  (registers the built-in laws)
-from maglev_control.analysis import (
+from maglev_control.bumpless import SwitchReport
+from maglev_control.controller import LinearController
+from maglev_control.design import (
     StabilityReport,
     check_nominal_stability,
     closed_loop,
     design_controller,
     validate_controller,
 )
-from maglev_control.bumpless import SwitchReport
-from maglev_control.controller import LinearController
 from maglev_control.errors import (
     ControllerDimensionError,
     ControllerRejected,

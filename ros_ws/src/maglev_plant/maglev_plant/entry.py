@@ -36,8 +36,8 @@ def controller() -> NoReturn:
 
 
 def experiment() -> NoReturn:
-    _run("maglev_experiments.experiment_node", "maglev_experiment")
+    _run("maglev_experiments.nodes.experiment", "maglev_experiment")
 
 
 def recorder() -> NoReturn:
-    _run("maglev_experiments.recorder_node", "maglev_recorder")
+    _run("maglev_experiments.nodes.recorder", "maglev_recorder")

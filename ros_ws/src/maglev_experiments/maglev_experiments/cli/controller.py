@@ -23,8 +23,8 @@ def parse_value(text: str) -> Any:
 
 
 def _client(node: str, timeout_s: float) -> Any:
-    """A :class:`~maglev_experiments.param_client.ParamClient` (rclpy is imported only here)."""
-    from maglev_experiments.param_client import ParamClient
+    """A :class:`~maglev_experiments.rig.param_client.ParamClient` (rclpy is imported only here)."""
+    from maglev_experiments.rig.param_client import ParamClient
 
     check_ros_domain_id()
     return ParamClient(node, timeout_s=timeout_s)

@@ -37,11 +37,11 @@ from maglev_experiments.cli.common import (
     real,
 )
 from maglev_experiments.cli.experiment import experiment_command
-from maglev_experiments.forcing import ForcingNode
-from maglev_experiments.graph import GraphOptions, Switch, run_graph
+from maglev_experiments.nodes.forcing import ForcingNode
 from maglev_experiments.protocols import ImpulseProtocol
 from maglev_experiments.repro.inoue2004.demo_goals import DEMO_RATE_HZ, JUMP_RATIO, UNCLIPPED, sweep_goals
 from maglev_experiments.repro.inoue2004.paper import PAPER_PD_HZ
+from maglev_experiments.rig.graph import GraphOptions, Switch, run_graph
 
 IMPULSE_AT_S = 0.5  # --impulse: the pulse comes this long after the start of each half, s
 PULSE_S = 0.002
@@ -218,7 +218,7 @@ def impulse_text(r: dict[str, Any]) -> str:
 def _handle(args: argparse.Namespace) -> int:
     # The demo brings up its own graph; on a shared domain a second plant (another demo, a
     # running `maglev up`) would answer on the same topics and break the lock-step.
-    from maglev_experiments.session import private_domain_id
+    from maglev_experiments.rig.session import private_domain_id
 
     if args.impulse:
         load_plant(args.model)

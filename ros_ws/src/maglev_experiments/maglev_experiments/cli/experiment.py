@@ -33,7 +33,6 @@ from maglev_experiments.cli.common import (
     real,
     split_law_settings,
 )
-from maglev_experiments.graph import GraphOptions
 from maglev_experiments.protocols import (
     HarmonicProtocol,
     Protocol,
@@ -42,7 +41,8 @@ from maglev_experiments.protocols import (
     list_protocols,
     protocol_from_dict,
 )
-from maglev_experiments.session import Attach, SessionOptions, SessionResult, run_experiments
+from maglev_experiments.rig.graph import GraphOptions
+from maglev_experiments.rig.session import Attach, SessionOptions, SessionResult, run_experiments
 
 
 def parse_params(items: Sequence[str] | None, params_json: str | None = None) -> dict[str, Any]:

@@ -28,7 +28,7 @@ from maglev_plant import process
 
 # Command-group modules; each exposes add_parser(subparsers) and sets a ``handler`` default.
 COMMAND_MODULES = (
-    "maglev_experiments.cli.graph",
+    "maglev_experiments.cli.up",
     "maglev_experiments.cli.controller",
     "maglev_experiments.cli.linearize",
     "maglev_experiments.cli.experiment",
@@ -50,8 +50,8 @@ PACKAGE_ERRORS = (
     ("maglev_experiments.errors", "ExperimentError"),  # GraphError, ParamClientError
     ("maglev_experiments.bags.errors", "BagError"),
     ("maglev_experiments.analysis.errors", "AnalysisError"),
-    ("maglev_experiments.orbits.errors", "OrbitsError"),
-    ("maglev_experiments.trials.errors", "TrialsError"),
+    ("maglev_experiments.simulation.orbits.errors", "OrbitsError"),
+    ("maglev_experiments.simulation.trials.errors", "TrialsError"),
 )
 EXIT_USAGE = 2
 EXIT_INTERNAL = 70

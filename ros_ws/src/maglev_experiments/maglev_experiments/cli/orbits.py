@@ -22,7 +22,7 @@ from maglev_experiments.cli.common import (
     real,
     split_law_settings,
 )
-from maglev_experiments.orbits import (
+from maglev_experiments.simulation.orbits import (
     DiagramOptions,
     LoopSpec,
     build_loop,
@@ -30,8 +30,8 @@ from maglev_experiments.orbits import (
     response_curve,
     stability_limit,
 )
-from maglev_experiments.orbits.errors import UnknownNameError
-from maglev_experiments.orbits.output import (
+from maglev_experiments.simulation.orbits.errors import UnknownNameError
+from maglev_experiments.simulation.orbits.output import (
     curve_to_csv,
     diagram_to_csv,
     plot_diagram,
@@ -133,7 +133,7 @@ def stability_limit_command(
     """Parameter values where the unforced equilibrium changes stability."""
     system = build_loop(spec)
     name = param.partition(".")[2] if "." in param else param
-    from maglev_experiments.orbits.maglev import ALIASES
+    from maglev_experiments.simulation.orbits.maglev import ALIASES
 
     name = ALIASES.get(name, name)
     try:

@@ -18,7 +18,7 @@ from maglev_experiments.cli.common import (
     parse_assignments,
     real,
 )
-from maglev_experiments.trials import (
+from maglev_experiments.simulation.trials import (
     ImpulseSpec,
     Randomisation,
     SchedulerError,

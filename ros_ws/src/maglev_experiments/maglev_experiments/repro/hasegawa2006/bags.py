@@ -1,7 +1,7 @@
 """Hasegawa et al. (2006) sec. 6.3 through the ROS graph: the impulse experiments recorded to bags.
 
 Each recorded case runs the plate plant node and the controller node in lock-step with the
-experiment and recorder nodes (``maglev_experiments.session.run_experiment``, the ``impulse``
+experiment and recorder nodes (``maglev_experiments.rig.session.run_experiment``, the ``impulse``
 protocol on all pair voltages at 1 s) and checks the recorded gaps against the ROS-free
 ``run_loop`` of the same cores, sample by sample.
 
@@ -43,10 +43,10 @@ def record_case(
     """Record one impulse experiment of ``law`` on the ``thickness_m`` plate; compare with ``run_loop``."""
     from maglev_experiments.analysis.bag_analysis import load_gap
     from maglev_experiments.bags.bulk import read_topic_arrays
-    from maglev_experiments.graph import GraphOptions
     from maglev_experiments.protocols import ImpulseProtocol
-    from maglev_experiments.runner import design, run_loop
-    from maglev_experiments.session import SessionOptions, private_domain_id, run_experiment
+    from maglev_experiments.rig.graph import GraphOptions
+    from maglev_experiments.rig.session import SessionOptions, private_domain_id, run_experiment
+    from maglev_experiments.simulation.runner import design, run_loop
     from maglev_plant.models import load_model
 
     params_file = plate_parameter_file(out_dir, thickness_m)

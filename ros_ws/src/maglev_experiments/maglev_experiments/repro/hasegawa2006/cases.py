@@ -16,7 +16,7 @@ import numpy as np
 
 from maglev_control.controller import LinearController, recentred
 from maglev_experiments.protocols import ImpulseProtocol
-from maglev_experiments.runner import LoopRun, run_loop
+from maglev_experiments.simulation.runner import LoopRun, run_loop
 from maglev_plant.models import PlantModel, load_model
 
 __all__ = [

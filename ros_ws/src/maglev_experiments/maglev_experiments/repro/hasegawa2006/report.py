@@ -22,8 +22,8 @@ from maglev_experiments.repro.hasegawa2006 import problem as hz
 from maglev_experiments.repro.hasegawa2006 import study
 from maglev_experiments.repro.hasegawa2006.plots import plot_transients, plot_weights
 from maglev_experiments.repro.hasegawa2006.report_text import report_text
-from maglev_experiments.runner import design
-from maglev_experiments.trials import ImpulseSpec, Randomisation, TrialSpec, run_trials
+from maglev_experiments.simulation.runner import design
+from maglev_experiments.simulation.trials import ImpulseSpec, Randomisation, TrialSpec, run_trials
 
 __all__ = ["PAPER", "run"]
 

@@ -148,7 +148,7 @@ def analyze_flight(
 ) -> FlightResult:
     """Table 8.2.x quantities from the recorded gap (``time_s`` from the session's first sample)."""
     from maglev_experiments.analysis.transient import TransientOptions, transient_metrics
-    from maglev_experiments.experiment_run import first_sample_at
+    from maglev_experiments.protocols.experiment_run import first_sample_at
 
     result = FlightResult(controller, disturbance_v)
     rate = options.rate_hz
@@ -197,8 +197,8 @@ def fly(
     and records every topic to ``bag_dir``.
     """
     from maglev_experiments.analysis.bag_analysis import load_gap
-    from maglev_experiments.graph import GraphOptions
-    from maglev_experiments.session import SessionOptions, private_domain_id, run_experiments
+    from maglev_experiments.rig.graph import GraphOptions
+    from maglev_experiments.rig.session import SessionOptions, private_domain_id, run_experiments
 
     opts = options or FlightOptions()
     disturbance = disturbance_voltage_v(opts.weight_factor)

@@ -1,6 +1,6 @@
 """``maglev repro inoue2004``: Inoue, Ishida, Ikeda (2004) Figs. 3-9 with parameter set ``inoue2004_theory``.
 
-:func:`run` computes every figure with :mod:`maglev_experiments.orbits` on the toolkit's ``ball_inoue``
+:func:`run` computes every figure with :mod:`maglev_experiments.simulation.orbits` on the toolkit's ``ball_inoue``
 model and ``pd`` law (continuous form, Inoue eq. 5, 6, 8) and writes ``report.md``, PNGs and
 ``report.json`` whose table puts each number the paper states next to the computed one.
 """
@@ -14,7 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from maglev_experiments.orbits import (
+from maglev_experiments.repro.inoue2004.paper import ALPHAS, F0_MAIN_N, F0_SUPER_N, F0S_N, PAPER_ALPHA_LIMIT, PARAMS
+from maglev_experiments.simulation.orbits import (
     Diagram,
     DiagramOptions,
     LoopSpec,
@@ -24,9 +25,8 @@ from maglev_experiments.orbits import (
     response_curve,
     stability_limit,
 )
-from maglev_experiments.orbits.output import plot_diagram, plot_multipliers, plot_response, write_json
-from maglev_experiments.orbits.spectra import Spectrum, attractor, spectrum
-from maglev_experiments.repro.inoue2004.paper import ALPHAS, F0_MAIN_N, F0_SUPER_N, F0S_N, PAPER_ALPHA_LIMIT, PARAMS
+from maglev_experiments.simulation.orbits.output import plot_diagram, plot_multipliers, plot_response, write_json
+from maglev_experiments.simulation.orbits.spectra import Spectrum, attractor, spectrum
 
 ESCAPE_M = 5.25e-3  # a peak deviation beyond X0 (gap < 0 or > 2 X0): levitation is lost
 JUMP_FRACTION = 0.7  # a down sweep has jumped when its peak falls below this x the amplitude at the PD

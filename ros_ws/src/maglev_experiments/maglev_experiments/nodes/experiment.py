@@ -1,0 +1,410 @@
+"""The experiment node: serves the ``run_experiment`` action over the protocol cores.
+
+Topics (relative names):
+  subscribes ``gap`` (raw), ``plant_events``, and ``coil_command`` (raw) while a set-point change
+  is pending; publishes ``force`` (ExternalForce: one per gap sample, so a lock-step plant with
+  ``wait_for_force`` sees deterministic forcing), ``experiment/info`` (std_msgs/String, JSON:
+  ``{"event": "start", "metadata": ...}`` / ``"end"`` / ``"rejected"``) and
+  ``experiment/sweep_step`` (std_msgs/String, JSON of a :class:`~.experiment_run.StepReport`,
+  one per finished dwell, as it finishes).
+Action ``run_experiment`` (maglev_interfaces/action/RunExperiment); service
+``validate_experiment`` (ValidateExperiment: the goal's validation with the bad field named).
+
+Per gap sample the node makes exactly two calls on :class:`~.experiment_run.ExperimentRun`
+(``observe``, ``force_values``) and publishes; when idle it answers with zero force (or, with
+``hold_when_idle``, holds the lock-step plant until a goal starts). Set-point changes go through
+the controller's ``setpoint_gap_m`` parameter, timed so the new set point is first used at its
+scheduled sample: the force of the sample before is held back until the controller has answered
+that sample and accepted the parameter. A CONTACT, DROP, PEER_TIMEOUT or SECOND_PLANT on
+``plant_events`` aborts the goal, and so does a plant silent for ``peer_timeout_s`` during a goal or
+a second plant claiming the rig (``rig_claim``).
+At a goal's start the node reads the rig from the plant's and controller's parameters
+(:mod:`.rig_info`) and, in lock-step, switches the plant's ``wait_for_force`` on for the run.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+from maglev_interfaces.action import RunExperiment
+from maglev_interfaces.msg import PlantEvent
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.task import Future
+from std_msgs.msg import String
+
+from maglev_experiments.errors import ExperimentStateError
+from maglev_experiments.nodes.goal_server import GoalServer
+from maglev_experiments.protocols import Protocol, ProtocolError
+from maglev_experiments.protocols.experiment_run import ExperimentRun, StepReport
+from maglev_experiments.rig.info import RigInfo
+from maglev_plant.graph_contract import (
+    COIL_COMMAND,
+    EXPERIMENT_INFO,
+    EXPERIMENT_SWEEP_STEP,
+    FORCE,
+    GAP,
+    PLANT_EVENTS,
+    publisher,
+    subscription,
+)
+from maglev_plant.rig_claim import Claim
+from maglev_plant.rig_claim_ros import ClaimWatcher
+from maglev_plant.ros_spin import run_node_process
+from maglev_plant.wire_index import sample_index_of
+
+if TYPE_CHECKING:
+    from rclpy.timer import Timer
+
+#: The experiment node's own queues: deeper than the publishers' history, so a busy goal server
+#: drops nothing; events volatile (a goal cares about events from its start on).
+GAP_QOS = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
+EVENTS_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+FAULT_KINDS = {
+    PlantEvent.CONTACT: "CONTACT",
+    PlantEvent.DROP: "DROP",
+    PlantEvent.PEER_TIMEOUT: "PEER_TIMEOUT",
+    PlantEvent.SECOND_PLANT: "SECOND_PLANT",
+}
+EVENT_NAMES = {
+    **FAULT_KINDS,
+    PlantEvent.SATURATION: "SATURATION",
+    PlantEvent.RECOVERED: "RECOVERED",
+    PlantEvent.REJECTED_INPUT: "REJECTED_INPUT",
+    PlantEvent.PEER_RETURNED: "PEER_RETURNED",
+    PlantEvent.BEHIND_SCHEDULE: "BEHIND_SCHEDULE",
+}
+#: How often a running goal checks that the plant is still heard, s.
+WATCH_PERIOD_S = 0.25
+
+
+@dataclass
+class _Held:
+    """A force held back until the controller has taken a set-point change."""
+
+    header: Any
+    index: int
+    force_n: float
+    offset: tuple[float, ...]
+    setpoint_gap_m: float
+    requested: bool = False
+
+
+@dataclass
+class _Active:
+    """The experiment in progress: its protocol, rig, run (from its first sample on) and outcome."""
+
+    protocol: Protocol
+    rig: RigInfo | None
+    outcome: Future
+    goal_handle: Any = None
+    run: ExperimentRun | None = None
+    setpoints: list[tuple[int, float]] = field(default_factory=list)
+    applied: list[dict[str, Any]] = field(default_factory=list)
+    events: dict[str, int] = field(default_factory=dict)
+    event_details: list[str] = field(default_factory=list)
+    cancel: bool = False
+    started_s: float | None = None  # wall clock at the first sample
+
+
+class ExperimentNode(Node):
+    """ROS adapter: gap samples in, ``ExperimentRun`` forcing out; goals through the action."""
+
+    def __init__(self, *, node_name: str = "maglev_experiment", **kwargs: Any) -> None:
+        super().__init__(node_name, **kwargs)
+        d = self._declare
+        self.plant_node = d("plant_node", "maglev_plant", "Plant node whose parameters describe the rig")
+        self.controller_node = d("controller_node", "maglev_controller", "Controller node (law, set point)")
+        self.hold_when_idle = d(
+            "hold_when_idle", False, "Do not answer gap samples while no goal runs (holds a lock-step plant)"
+        )
+        self.feedback_period_s = d("feedback_period_s", 0.1, "Wall time between action feedback messages, s")
+        self.rig_timeout_s = d("rig_timeout_s", 10.0, "Wait this long for the plant/controller services, s")
+        self.channel = d("channel", 0, "Gap sensor whose sample drives the analysis (0 = first)")
+        self.peer_timeout_s = d("peer_timeout_s", 3.0, "A running goal aborts when the plant is silent this long, s")
+        self.pub_force = publisher(self, FORCE)
+        self.pub_info = publisher(self, EXPERIMENT_INFO)
+        self.pub_step = publisher(self, EXPERIMENT_SWEEP_STEP)
+        # Deep queue: a free-running plant in another process must not make the idle node skip samples.
+        subscription(self, GAP, self._on_gap, GAP_QOS, raw=True)
+        subscription(self, PLANT_EVENTS, self._on_event, EVENTS_QOS)
+        self.param_clients: dict[str, AsyncParameterClient] = {}
+        self._active: _Active | None = None
+        self.busy = False  # from goal acceptance (or start()) to the end of the experiment
+        self._held: _Held | None = None
+        self._idle_gap: Any = None  # the held-back sample while idle with hold_when_idle
+        self._last_index = -1
+        self._last_msg: bytes | None = None
+        self._last_command_index = -1
+        self._command_sub = None
+        self._feedback_timer: Timer | None = None
+        self.last_summary: dict[str, Any] | None = None
+        self.goals = GoalServer(self)
+        self._last_gap_s = time.monotonic()
+        self.claims = ClaimWatcher(self, self._on_second_plant)
+        self.create_timer(WATCH_PERIOD_S, self._watch_plant)
+
+    def _declare(self, name: str, default: Any, description: str) -> Any:
+        return self.declare_parameter(name, default, ParameterDescriptor(description=description)).value
+
+    # -- starting ---------------------------------------------------------------------------------
+    def start(
+        self,
+        protocol: Protocol,
+        *,
+        rate_hz: float,
+        n_actuators: int = 1,
+        start_index: int | None = None,
+        reference_gap_m: float | None = None,
+    ) -> Future:
+        """Run ``protocol`` without the action (protocol time 0 at ``start_index``, default: the next sample).
+
+        Returns the future of the ``(outcome, message)`` pair. Set-point changes need the action path
+        (they are applied through the controller found by the rig query) and are refused here.
+        """
+        if protocol.setpoint_changes():
+            raise ProtocolError("protocol", "set-point changes need a goal through the run_experiment action")
+        if self.busy:
+            raise ExperimentStateError("an experiment is already running on this node")
+        first = self._last_index + 1 if start_index is None else start_index
+        run = ExperimentRun(
+            protocol,
+            rate_hz=rate_hz,
+            start_index=first,
+            reference_gap_m=reference_gap_m,
+            n_actuators=n_actuators,
+        )
+        return self.arm(protocol, None, None, run).outcome
+
+    def arm(
+        self, protocol: Protocol, rig: RigInfo | None, goal_handle: Any, run: ExperimentRun | None = None
+    ) -> _Active:
+        """Make ``protocol`` the experiment, started at the next (or the held) gap sample.
+
+        ``rig`` is the rig read for a goal (``None`` with ``run`` given by :meth:`start`); the
+        returned record's ``outcome`` future completes with ``(outcome, message)``.
+        """
+        self._active = _Active(protocol, rig, Future(), goal_handle, run)
+        self._last_gap_s = time.monotonic()
+        self.busy = True
+        if self.feedback_period_s > 0 and goal_handle is not None:
+            self._feedback_timer = self.create_timer(self.feedback_period_s, self._publish_feedback)
+        if self._idle_gap is not None:  # a held plant: this sample is the experiment's first
+            data, self._idle_gap = self._idle_gap, None
+            self._on_gap(data)
+        return self._active
+
+    def _begin(self, active: _Active, index: int) -> ExperimentRun:
+        rig = active.rig
+        assert rig is not None
+        run = ExperimentRun(
+            active.protocol,
+            rate_hz=rig.rate_hz,
+            start_index=index,
+            reference_gap_m=rig.setpoint_gap_m,
+            n_actuators=rig.n_actuators,
+        )
+        active.run = run
+        active.setpoints = [(max(k, index + 1), g) for k, g in run.setpoints]
+        if active.setpoints:
+            self._command_sub = subscription(self, COIL_COMMAND, self._on_command, raw=True)
+        return run
+
+    # -- per sample -------------------------------------------------------------------------------
+    def _on_gap(self, data: bytes) -> None:
+        gap = GAP.wire.decode(data)
+        self._last_gap_s = time.monotonic()
+        k = gap.sample_index
+        if k <= self._last_index:
+            if k == self._last_index and self._held is None and self._last_msg is not None:
+                self.pub_force.publish(self._last_msg)  # the plant re-sent a stalled sample
+            return
+        active = self._active
+        if active is None:
+            if self.hold_when_idle:
+                self._idle_gap = data
+            else:
+                self._answer(gap.header, k, 0.0, ())
+            return
+        run = active.run
+        if run is None:
+            if active.rig is None:
+                return  # start() without a rate cannot happen; the action path always has a rig
+            run = self._begin(active, k)
+        stamp = gap.header.stamp
+        for report in run.observe(k, stamp.sec * 1_000_000_000 + stamp.nanosec, gap.gap_m[self.channel]):
+            self._publish_step(report)
+        if k == run.start_index:
+            active.started_s = time.perf_counter()
+            self._publish_info("start")
+        if active.cancel:
+            self._finish("canceled", "cancelled on request")
+        elif run.done:
+            self._finish("succeeded", "")
+        if self._active is None:  # finished at this sample: answer it as idle
+            self._on_gap(data)
+            return
+        force_n, offset = run.force_values(k)
+        if active.setpoints and active.setpoints[0][0] <= k + 1:
+            self._held = _Held(gap.header, k, force_n, offset, active.setpoints[0][1])
+            self._last_index = k
+            self._request_setpoint()
+            return
+        self._answer(gap.header, k, force_n, offset)
+
+    def _answer(self, header: Any, index: int, force_n: float, offset: tuple[float, ...]) -> None:
+        out = FORCE.wire.encode_values((header, index, force_n, offset))
+        self._last_index, self._last_msg = index, out
+        self.pub_force.publish(out)
+
+    # -- set-point changes ------------------------------------------------------------------------
+    def _on_command(self, data: bytes) -> None:
+        self._last_command_index = max(self._last_command_index, sample_index_of(data))
+        if self._held is not None and not self._held.requested:
+            self._request_setpoint()
+
+    def _request_setpoint(self) -> None:
+        held, active = self._held, self._active
+        if held is None or active is None or held.requested or self._last_command_index < held.index:
+            return  # wait until the controller has answered this sample with the old set point
+        held.requested = True
+        assert active.rig is not None  # set-point changes come only with a goal, which read the rig
+        client = self.param_clients[active.rig.controller_node]
+        future = client.set_parameters([Parameter("setpoint_gap_m", value=held.setpoint_gap_m)])
+        future.add_done_callback(self._on_setpoint_done)
+
+    def _on_setpoint_done(self, future: Future) -> None:
+        held, active, self._held = self._held, self._active, None
+        if held is None or active is None:
+            return
+        response = future.result()
+        result = response.results[0] if response is not None else None
+        active.setpoints.pop(0)
+        ok = result is not None and result.successful
+        active.applied.append(
+            {
+                "sample_index": held.index + 1,
+                "setpoint_gap_m": held.setpoint_gap_m,
+                "accepted": ok,
+                "reason": "" if result is None else result.reason,
+            }
+        )
+        if not ok:
+            why = "no answer" if result is None else result.reason
+            self._finish("aborted", f"controller rejected setpoint_gap_m = {held.setpoint_gap_m} m: {why}")
+            held = _Held(held.header, held.index, 0.0, (), held.setpoint_gap_m)
+        self._answer(held.header, held.index, held.force_n, held.offset)
+
+    # -- events, cancel, feedback -----------------------------------------------------------------
+    def _on_event(self, msg: PlantEvent) -> None:
+        active = self._active
+        if active is None or active.run is None or msg.sample_index < active.run.start_index:
+            return
+        name = EVENT_NAMES.get(msg.kind, str(msg.kind))
+        active.events[name] = active.events.get(name, 0) + 1
+        if len(active.event_details) < 20:
+            active.event_details.append(f"sample {msg.sample_index}: {name}: {msg.detail}")
+        if msg.kind in FAULT_KINDS:
+            self._finish("aborted", f"plant {name} at sample {msg.sample_index}: {msg.detail}")
+
+    def _on_second_plant(self, keeper: Claim, intruder: Claim) -> None:
+        text = f"two plants claim this rig: {keeper.describe()} and {intruder.describe()}"
+        self.get_logger().error(text)
+        if self._active is not None:
+            self._finish("aborted", f"{text}; the samples may be mixed")
+
+    def _watch_plant(self) -> None:
+        active = self._active
+        if active is None or active.run is None:
+            return
+        silent_s = time.monotonic() - self._last_gap_s
+        if silent_s >= self.peer_timeout_s:
+            text = (f"no gap sample from the plant for {silent_s:.1f} s (peer_timeout_s = {self.peer_timeout_s:g} s) "
+                    f"after sample {self._last_index}: the plant or the controller stopped")
+            self.get_logger().error(text)
+            self._finish("aborted", text)
+
+    def request_cancel(self, goal_handle: Any) -> None:
+        """Stop the experiment of ``goal_handle`` at the next sample (zero force from then on)."""
+        if self._active is not None and self._active.goal_handle is goal_handle:
+            self._active.cancel = True
+
+    def _publish_feedback(self) -> None:
+        active = self._active
+        if active is None or active.run is None or active.goal_handle is None:
+            return
+        run = active.run
+        active.goal_handle.publish_feedback(
+            RunExperiment.Feedback(
+                progress=run.progress,
+                time_s=run.time_s,
+                freq_hz=run.freq_hz,
+                amplitude_m=run.amplitude_m,
+                sweep_step=run.sweep_step,
+                phase=run.phase,
+            )
+        )
+
+    def _publish_step(self, report: StepReport) -> None:
+        self.pub_step.publish(String(data=json.dumps(report.to_dict())))
+
+    def _publish_info(self, event: str, **fields: Any) -> None:
+        active = self._active
+        record: dict[str, Any] = {"event": event, **fields}
+        if active is not None and active.run is not None and active.rig is not None:
+            goal = "" if active.goal_handle is None else bytes(active.goal_handle.goal_id.uuid).hex()
+            meta = active.rig.metadata(active.protocol.name, active.run.metadata_params(), goal_id=goal)
+            record["metadata"] = json.loads(meta.to_json())
+        self.pub_info.publish(String(data=json.dumps(record)))
+
+    # -- finishing --------------------------------------------------------------------------------
+    def _finish(self, outcome: str, message: str) -> None:
+        active = self._active
+        if active is None:
+            return
+        summary: dict[str, Any] = (
+            active.run.summary() if active.run is not None else {"protocol": active.protocol.describe()})
+        wall_s = None if active.started_s is None else time.perf_counter() - active.started_s
+        summary.update(
+            outcome=outcome,
+            message=message,
+            events=active.events,
+            event_details=active.event_details,
+            setpoint_changes=active.applied,
+            wall_s=wall_s,
+        )
+        self.last_summary = summary
+        self._publish_info(
+            "end",
+            success=outcome == "succeeded",
+            message=message,
+            outcome=outcome,
+            samples=summary.get("samples", 0),
+        )
+        if self._feedback_timer is not None:
+            self._publish_feedback()
+            self.destroy_timer(self._feedback_timer)
+            self._feedback_timer = None
+        if self._command_sub is not None:
+            self.destroy_subscription(self._command_sub)
+            self._command_sub = None
+        self._active = None
+        if active.goal_handle is None:
+            self.busy = False
+        if not active.outcome.done():
+            active.outcome.set_result((outcome, message))
+
+
+def main(args: list[str] | None = None) -> None:
+    """Entry point of ``ros2 run maglev_experiments experiment`` (exit 0 on SIGINT / SIGTERM)."""
+    run_node_process("maglev_experiment", lambda: [ExperimentNode()], args=args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,4 @@
+"""Orchestration of a running rig over ROS 2: bringing a graph up in this process
+(:mod:`.graph`), a recorded experiment session (:mod:`.session`), what a running rig says of
+itself (:mod:`.info`) and its parameters (:mod:`.param_client`).
+"""
