@@ -53,6 +53,8 @@ def inoue_linear(alpha_s: float = INOUE_ALPHA_S, command_max_a: float = 5.0) -> 
         output_names=("gap_m", "current_a"),
         disturbance_names=("force_n",),
         command_mode="current",
+        state_kinds=("position", "velocity", "current"),
+        output_kinds=("position", "current"),
         command_min=np.array([0.0]),
         command_max=np.array([command_max_a]),
     )
@@ -75,6 +77,8 @@ def hata_linear() -> LinearModel:
         output_names=("gap_m", "current_a"),
         disturbance_names=("force_n",),
         command_mode="voltage",
+        state_kinds=("position", "velocity", "current"),
+        output_kinds=("position", "current"),
         command_min=np.array([-50.0]),
         command_max=np.array([50.0]),
     )

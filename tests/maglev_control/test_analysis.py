@@ -76,7 +76,8 @@ def test_validate_rejects_wrong_rate_and_wrong_plant(inoue_plant, hata_plant) ->
         validate_controller(inoue_plant, ctrl, 0.5e-3)
     wide = dataclasses.replace(hata_plant, C=np.vstack([hata_plant.C, hata_plant.C]), D=np.zeros((4, 1)),
                                y_eq=np.tile(hata_plant.y_eq, 2),
-                               output_names=("gap_m", "gap2_m", "current_a", "current2_a"))
+                               output_names=("gap_m", "gap2_m", "current_a", "current2_a"),
+                               output_kinds=("position", "position", "current", "current"))
     with pytest.raises(ControllerRejected, match="reads 2 outputs"):
         validate_controller(wide, ctrl, DT)
     assert validate_controller(inoue_plant, ctrl, DT).stable_discrete

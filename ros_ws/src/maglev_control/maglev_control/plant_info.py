@@ -1,9 +1,8 @@
 """What the laws need to know about a ``maglev_plant.linear.LinearModel`` beyond its matrices.
 
-States and outputs are classified by the unit suffix of their names (the plant package puts
-units in names): a name ending in ``_a`` is a coil current, one ending in ``_m_s`` (or containing
-``velocity``/``rate``) a velocity, anything else a position-like coordinate (gap, modal
-displacement). The zero-order-hold discretisation lives here too, so every law and the analysis
+What each state and output is (a position-like coordinate, a velocity, a coil current) the plant
+model declares (``LinearModel.state_kinds`` / ``output_kinds``); nothing is guessed from names.
+The zero-order-hold discretisation lives here too, so every law and the analysis
 discretise the plant the same way.
 """
 
@@ -21,18 +20,9 @@ from maglev_plant.linear import LinearModel
 Kind = Literal["position", "velocity", "current"]
 
 
-def name_kind(name: str) -> Kind:
-    """Kind of a state or output from its (unit-suffixed) name."""
-    if name.endswith("_a"):
-        return "current"
-    if name.endswith("_m_s") or "velocity" in name or "rate" in name:
-        return "velocity"
-    return "position"
-
-
 def state_kinds(plant: LinearModel) -> tuple[Kind, ...]:
     """Kind of every plant state, in state order."""
-    return tuple(name_kind(n) for n in plant.state_names)
+    return plant.state_kinds  # type: ignore[return-value]  # validated against KINDS by LinearModel
 
 
 def command_unit(plant: LinearModel) -> str:
@@ -84,7 +74,7 @@ def zoh(plant: LinearModel, dt_s: float) -> tuple[FloatArray, FloatArray, FloatA
 def channel_count(plant: LinearModel) -> int:
     """Number of gap/coil channels, checking the outputs are gaps then currents, one each per command."""
     m = plant.n_inputs
-    kinds = [name_kind(n) for n in plant.output_names]
+    kinds = list(plant.output_kinds)
     if kinds != ["position"] * m + ["current"] * m:
         raise LawDesignError(
             f"expected outputs to be {m} gap(s) then {m} current(s), got {list(plant.output_names)}"

@@ -35,6 +35,10 @@ def _vector(value: object, name: str, length: int) -> FloatArray:
     return arr
 
 
+#: The kinds a state or an output can be (:attr:`LinearModel.state_kinds`).
+KINDS = ("position", "velocity", "current")
+
+
 @dataclass(frozen=True)
 class LinearModel:
     """Continuous-time linearisation ``dx = A dx + B du``, ``dy = C dx + D du``.
@@ -61,6 +65,10 @@ class LinearModel:
     command_mode: str = "current"
     command_min: FloatArray = field(default_factory=lambda: np.empty(0))
     command_max: FloatArray = field(default_factory=lambda: np.empty(0))
+    #: What each state and each output is (``"position"``, ``"velocity"`` or ``"current"``),
+    #: declared by the model: the laws choose their weights and noise by kind.
+    state_kinds: tuple[str, ...] = ()
+    output_kinds: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         n = np.atleast_2d(np.asarray(self.A)).shape[0]
@@ -82,6 +90,10 @@ class LinearModel:
         hi = np.full(m, np.inf) if np.size(self.command_max) == 0 else self.command_max
         set_(self, "command_min", np.asarray(lo, dtype=float).reshape(m))
         set_(self, "command_max", np.asarray(hi, dtype=float).reshape(m))
+        for name, kinds, count in (("state_kinds", self.state_kinds, n), ("output_kinds", self.output_kinds, p)):
+            if len(kinds) != count or not set(kinds) <= set(KINDS):
+                raise ModelDimensionError(f"{name} must give one of {KINDS} for each of the {count} entries, "
+                                          f"got {kinds!r}")
         if self.command_mode not in ("current", "voltage"):
             raise ModelDimensionError(f"command_mode must be 'current' or 'voltage', not {self.command_mode!r}")
 

@@ -29,7 +29,7 @@ import numpy as np
 from maglev_control.controller import LinearController
 from maglev_control.errors import LawDesignError
 from maglev_control.laws import optimal
-from maglev_control.plant_info import command_to_current_gain, name_kind, zoh
+from maglev_control.plant_info import command_to_current_gain, zoh
 from maglev_control.registry import ControlLaw, register_law
 from maglev_control.settings import LawSettings, setting
 from maglev_plant.linear import LinearModel
@@ -85,8 +85,8 @@ class LQRLaw(ControlLaw):
         G = np.hstack([plant.E, B])
         w_var = np.array([settings.force_noise_n**2] * plant.E.shape[1] + [settings.command_noise**2] * m)
         y_var = np.array(
-            [settings.current_noise_a**2 if name_kind(nm) == "current" else settings.gap_noise_m**2
-             for nm in plant.output_names]
+            [settings.current_noise_a**2 if kind == "current" else settings.gap_noise_m**2
+             for kind in plant.output_kinds]
         )
         W = G @ np.diag(w_var * dt_s) @ G.T
         V = np.diag(y_var * dt_s)

@@ -95,6 +95,11 @@ class BallHata(BallModel):
         return ("gap_m", "velocity_m_s", "coil_current_a")
 
     @property
+    def state_kinds(self) -> tuple[str, ...]:
+        currents = 3 if self.params.coil_model == "eddy" else 1  # magnetising + two eddy loops
+        return ("position", "velocity") + ("current",) * currents
+
+    @property
     def current_matrix(self) -> FloatArray:
         if self.params.coil_model == "eddy":
             return np.array([[0.0, 0.0, 1.0, 1.0, 1.0]])

@@ -128,6 +128,10 @@ class BallInoue(BallModel):
         return ("gap_m", "velocity_m_s", "coil_current_a")
 
     @property
+    def state_kinds(self) -> tuple[str, ...]:
+        return ("position", "velocity", "current")
+
+    @property
     def current_matrix(self) -> FloatArray:
         return np.array([[0.0, 0.0, 1.0]])
 

@@ -143,6 +143,16 @@ class PlantModel(abc.ABC):
 
     @property
     @abc.abstractmethod
+    def state_kinds(self) -> tuple[str, ...]:
+        """What each state is: ``"position"``, ``"velocity"`` or ``"current"`` (what a law weighs)."""
+
+    @property
+    def output_kinds(self) -> tuple[str, ...]:
+        """The outputs' kinds: the gaps, then the coil currents."""
+        return ("position",) * self.n_channels + ("current",) * self.n_channels
+
+    @property
+    @abc.abstractmethod
     def current_matrix(self) -> FloatArray:
         """(n_channels, n): coil currents (A) as a linear function of the state."""
 
@@ -277,7 +287,7 @@ class PlantModel(abc.ABC):
             x_eq=x_eq, u_eq=u_eq, y_eq=c @ x_eq,
             state_names=self.state_names, input_names=self.input_names,
             output_names=self.output_names, disturbance_names=("external_force_n",),
-            command_mode=self.command_mode,
+            command_mode=self.command_mode, state_kinds=self.state_kinds, output_kinds=self.output_kinds,
             command_min=np.full(self.n_inputs, self._flat[kn.P_CMD_MIN]),
             command_max=np.full(self.n_inputs, self._flat[kn.P_CMD_MAX]),
         )

@@ -209,6 +209,10 @@ class PlateHasegawa(PlantModel):
                 + tuple(f"coil_current_{c}_a" for c in range(pk.N_PAIRS)))
 
     @property
+    def state_kinds(self) -> tuple[str, ...]:
+        return ("position",) * self.n_modes + ("velocity",) * self.n_modes + ("current",) * pk.N_PAIRS
+
+    @property
     def current_matrix(self) -> FloatArray:
         out = np.zeros((pk.N_PAIRS, self.n_states))
         out[:, 2 * self.n_modes:] = np.eye(pk.N_PAIRS)
@@ -292,13 +296,15 @@ class PlateHasegawa(PlantModel):
         return eq.x, eq.command_v
 
     # -- linear models --------------------------------------------------------------------------
-    def _linear(self, gap_m: float | None, c: FloatArray, outputs: tuple[str, ...]) -> LinearModel:
+    def _linear(self, gap_m: float | None, c: FloatArray, outputs: tuple[str, ...],
+                output_kinds: tuple[str, ...]) -> LinearModel:
         x_eq, u_eq = self.equilibrium(gap_m)
         a, b, e = self.jacobian(0.0, x_eq, u_eq, 0.0)
         return LinearModel(
             A=a, B=b, C=c, D=np.zeros((c.shape[0], self.n_inputs)), E=e, x_eq=x_eq, u_eq=u_eq, y_eq=c @ x_eq,
             state_names=self.state_names, input_names=self.input_names, output_names=outputs,
             disturbance_names=("external_force_n",), command_mode=self.command_mode,
+            state_kinds=self.state_kinds, output_kinds=output_kinds,
             command_min=np.full(self.n_inputs, self.params.command_min_v),
             command_max=np.full(self.n_inputs, self.params.command_max_v),
         )
@@ -308,7 +314,7 @@ class PlateHasegawa(PlantModel):
         c = np.zeros((2 * pk.N_PAIRS, self.n_states))
         c[: pk.N_PAIRS, : self.n_modes] = self.sensor_shapes
         c[pk.N_PAIRS:] = self.current_matrix
-        return self._linear(gap_m, c, self.output_names)
+        return self._linear(gap_m, c, self.output_names, self.output_kinds)
 
     def modal_design_model(self, gap_m: float | None = None) -> LinearModel:
         """The 15-state design model of eqs. (7)-(8): states ``[xi, xi', i]``, inputs the pair
@@ -318,7 +324,7 @@ class PlateHasegawa(PlantModel):
             message = "the modal design model needs 5 modes observable by the 5 sensors"
             raise ModelArgumentError("mode_x_index", message)
         c = np.eye(self.n_modes, self.n_states)
-        return self._linear(gap_m, c, self.state_names[: self.n_modes])
+        return self._linear(gap_m, c, self.state_names[: self.n_modes], self.state_kinds[: self.n_modes])
 
     def describe_event(self, event: PlantEvent, x_before: FloatArray, x_after: FloatArray) -> str:
         p = self._flat

@@ -32,7 +32,7 @@ def noise_std_m(plant: Any, controller: Any, *, gap_noise_m: float, current_nois
     force ``force_noise_n`` (N, held per sample, through ``plant.E``); inf if unstable."""
     from scipy.linalg import solve_discrete_lyapunov
 
-    from maglev_control.plant_info import name_kind, zoh
+    from maglev_control.plant_info import zoh
 
     phi, gam, gam_e = zoh(plant, controller.dt_s)
     ad, byd, bud, cd, dd = controller.Ad, controller.Byd, controller.Bud, controller.Cd, controller.Dd
@@ -41,7 +41,7 @@ def noise_std_m(plant: Any, controller: Any, *, gap_noise_m: float, current_nois
     bn = np.vstack([gam @ dd, byd + bud @ dd])
     if np.max(np.abs(np.linalg.eigvals(acl))) >= 1:
         return float("inf")
-    var = [current_noise_a**2 if name_kind(n) == "current" else gap_noise_m**2 for n in plant.output_names]
+    var = [current_noise_a**2 if kind == "current" else gap_noise_m**2 for kind in plant.output_kinds]
     bf = np.vstack([gam_e, np.zeros((ad.shape[0], gam_e.shape[1]))])
     sigma = solve_discrete_lyapunov(acl, bn @ np.diag(var) @ bn.T + force_noise_n**2 * bf @ bf.T)
     row = np.concatenate([c[output], np.zeros(ad.shape[0])])
