@@ -1,6 +1,6 @@
 """``maglev demo`` and ``maglev up``: bad numbers, models and domains are refused before a graph starts.
 
-(``maglev up`` lives in cli/graph.py: only what fails before its rig probe is tested here.)
+(``maglev up`` lives in cli/up.py: only what fails before its rig probe is tested here.)
 """
 
 from __future__ import annotations

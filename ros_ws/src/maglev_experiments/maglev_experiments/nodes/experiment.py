@@ -19,7 +19,7 @@ that sample and accepted the parameter. A CONTACT, DROP, PEER_TIMEOUT or SECOND_
 ``plant_events`` aborts the goal, and so does a plant silent for ``peer_timeout_s`` during a goal or
 a second plant claiming the rig (``rig_claim``).
 At a goal's start the node reads the rig from the plant's and controller's parameters
-(:mod:`.rig_info`) and, in lock-step, switches the plant's ``wait_for_force`` on for the run.
+(:mod:`maglev_experiments.rig.info`) and, in lock-step, switches the plant's ``wait_for_force`` on for the run.
 """
 
 from __future__ import annotations

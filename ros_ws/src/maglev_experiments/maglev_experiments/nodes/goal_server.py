@@ -3,7 +3,7 @@
 :class:`GoalServer` receives the :class:`~maglev_experiments.nodes.experiment.ExperimentNode` and
 forwards into it: a goal is validated (``protocol_from_goal``; a bad field rejects it, the reason
 logged and published on ``experiment/info``), one goal runs at a time, and the execute coroutine
-reads the rig (:mod:`.rig_info`), switches a lock-step plant's ``wait_for_force`` on for the run
+reads the rig (:mod:`maglev_experiments.rig.info`), switches a lock-step plant's ``wait_for_force`` on for the run
 (and back), arms the node and awaits the run's outcome. Nothing here runs per sample.
 """
 

@@ -4,7 +4,7 @@ The ball of Inoue et al. (2004), theory parameters (eq. 10), PD control (eq. 8),
 voice coil with f0 = 0.98 N (Fig. 3): a stepped sweep down through the main resonance, then up
 again, the state carried over from step to step.
 
-Choices, checked first with the compiled ROS-free loop (``runner_compiled``, same kernels):
+Choices, checked first with the compiled ROS-free loop (``simulation.compiled``, same kernels):
 
 - 5 kHz. At 1 kHz the sampled-data loop shows no period doubling at all on the branch from high
   frequency (it stays period 1 down to 11.6 Hz); at 2 kHz it doubles at 11.9 Hz, at 5 kHz at
