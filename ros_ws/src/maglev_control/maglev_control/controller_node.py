@@ -37,7 +37,15 @@ from maglev_control.controller import LinearController, unclipped
 from maglev_control.errors import MaglevControlError
 from maglev_control.settings import SettingSpec
 from maglev_plant.errors import MaglevPlantError
-from maglev_plant.graph_contract import COIL_COMMAND, COIL_CURRENT, CONTROLLER_STATUS, GAP, publisher, subscription
+from maglev_plant.graph_contract import (
+    COIL_COMMAND,
+    COIL_CURRENT,
+    CONTROLLER_STATUS,
+    GAP,
+    Unpublished,
+    publisher,
+    subscription,
+)
 from maglev_plant.linear import LinearModel
 from maglev_plant.models import load_model
 from maglev_plant.rig_claim import Claim
@@ -151,6 +159,7 @@ class ControllerNode(Node):
         self._last_sequence_s = 0.0  # when the sample sequence being followed last advanced
         self._plant_silent = False
         self.faults: list[str] = []
+        self.unpublished = Unpublished(self)
         self.pub_command = publisher(self, COIL_COMMAND)
         self.pub_status = publisher(self, CONTROLLER_STATUS)
         subscription(self, GAP, self._on_gap, raw=True)
@@ -278,7 +287,7 @@ class ControllerNode(Node):
             self._plant_silent = False
             self.get_logger().info(f"the plant is heard again at sample {k}")
         if k == self._last_index and self._last_out is not None:
-            self.pub_command.publish(self._last_out)  # lock-step re-send: answer again, do not step again
+            self.unpublished.publish(self.pub_command, self._last_out)  # lock-step re-send: answer again, not step
             self._last_sequence_s = time.monotonic()
             return
         if k < self._last_index:
@@ -310,8 +319,8 @@ class ControllerNode(Node):
         status = CONTROLLER_STATUS.wire.encode_values(
             (gap.header, k, self.runtime_law, saturated.tolist(), command_list, gap_error, error))
         self._last_index, self._last_out = k, out
-        self.pub_command.publish(out)
-        self.pub_status.publish(status)
+        self.unpublished.publish(self.pub_command, out)
+        self.unpublished.publish(self.pub_status, status)
 
 
 def main(args: list[str] | None = None) -> None:

@@ -27,6 +27,7 @@ from maglev_interfaces.msg import (
     PlantState,
     RigClaim,
 )
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -110,6 +111,36 @@ PER_SAMPLE_TYPES: frozenset[str] = frozenset(
 )
 
 
+class Unpublished:
+    """Publishes per-sample messages and counts those DDS would not take, instead of dying on them.
+
+    A reliable writer whose history is full of samples a slow reader has not acknowledged blocks in
+    ``write`` for its ``max_blocking_time`` and then fails: rclpy raises ``RCLError`` ("cannot
+    publish data"; seen from a realtime plant far behind at 20 kHz). That message is lost for the
+    slow reader, as it would be from a best-effort writer; the node logs it (the first time, then
+    every ``LOG_EVERY``) and reports :attr:`count` on its status. Lock-step recovers by itself:
+    the plant re-sends a sample nobody answered.
+    """
+
+    LOG_EVERY = 1000
+
+    def __init__(self, node: Node) -> None:
+        self._logger = node.get_logger()
+        self.count = 0
+
+    def publish(self, pub: Any, msg: Any) -> bool:
+        """``pub.publish(msg)``; False (counted, logged) if DDS refused it."""
+        try:
+            pub.publish(msg)
+            return True
+        except _rclpy.RCLError as exc:
+            self.count += 1
+            if self.count == 1 or self.count % self.LOG_EVERY == 0:
+                self._logger.warning(f"{self.count} message(s) not published on {pub.topic_name}: {exc} "
+                                     "(a subscriber does not keep up)")
+            return False
+
+
 def publisher(node: Node, topic: Topic, qos: QoSProfile | None = None) -> Any:
     """``node``'s publisher of ``topic`` with the contract's QoS (or ``qos``)."""
     return node.create_publisher(topic.msg_type, topic.name, qos or topic.qos)
@@ -125,5 +156,5 @@ __all__ = [
     "CLAIM_QOS", "CLOCK", "COIL_COMMAND", "COIL_CURRENT", "CONTROLLER_STATUS", "DATA_QOS", "DEFAULT_QOS",
     "DIAGNOSTICS", "EVENT_QOS", "EXPERIMENT_INFO", "EXPERIMENT_SWEEP_STEP", "FORCE", "GAP", "INFO_QOS",
     "PER_SAMPLE_TYPES", "PLANT_EVENTS", "PLANT_STATE", "RECORDED_TOPICS", "RIG_CLAIM", "TOPICS", "SampleTopic",
-    "Topic", "publisher", "subscription",
+    "Topic", "Unpublished", "publisher", "subscription",
 ]  # fmt: skip

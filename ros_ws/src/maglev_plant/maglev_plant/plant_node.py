@@ -47,6 +47,7 @@ from maglev_plant.graph_contract import (
     GAP,
     PLANT_EVENTS,
     PLANT_STATE,
+    Unpublished,
     publisher,
     subscription,
 )
@@ -136,6 +137,7 @@ class PlantNode(Node):
         self.fault_detail = ""  # why, then
         self.events_published = 0
         self.samples_published = 0
+        self.unpublished = Unpublished(self)
         # Lock-step: when the pending sample went out; None until a peer first answered (a controller
         # that is still starting is not a silent peer).
         self._waiting_since_s: float | None = None
@@ -302,16 +304,16 @@ class PlantNode(Node):
     # -- outputs -------------------------------------------------------------------
     def _publish(self, s: Sample) -> None:
         header = (sample_stamp_ns(s.index, self.sim.rate_hz), "")
+        send = self.unpublished.publish
         if self.publish_clock:
-            self.pub_clock.publish(CLOCK.wire.encode_values((header[0],)))
+            send(self.pub_clock, CLOCK.wire.encode_values((header[0],)))
         if self.publish_state:
-            self.pub_state.publish(PLANT_STATE.wire.encode_values(
+            send(self.pub_state, PLANT_STATE.wire.encode_values(
                 (header, s.index, self.sim.model.name, self._state_names, s.state.tolist())))
         # (.tolist(): packing Python floats is twice as fast as packing numpy scalars)
-        self.pub_current.publish(COIL_CURRENT.wire.encode_values((header, s.index, s.current_a.tolist())))
+        send(self.pub_current, COIL_CURRENT.wire.encode_values((header, s.index, s.current_a.tolist())))
         # Last: a lock-step controller answers on the gap.
-        self.pub_gap.publish(GAP.wire.encode_values(
-            (header, s.index, s.gap_measured_m.tolist(), s.in_range.tolist())))
+        send(self.pub_gap, GAP.wire.encode_values((header, s.index, s.gap_measured_m.tolist(), s.in_range.tolist())))
         self.samples_published += 1
 
     def _event(self, kind: int, channel: int, detail: str) -> None:
@@ -353,7 +355,10 @@ class PlantNode(Node):
     def _publish_diagnostics(self) -> None:
         status = DiagnosticStatus(name=f"{self.get_fully_qualified_name()}: {self.mode}",
                                   hardware_id=self.claim.rig_id, level=DiagnosticStatus.OK, message="ok")
-        values = {"sample_index": self.sim.index, "rate_hz": self.sim.rate_hz, "model": self.sim.model.name}
+        values = {"sample_index": self.sim.index, "rate_hz": self.sim.rate_hz, "model": self.sim.model.name,
+                  "unpublished_messages": self.unpublished.count}
+        if self.unpublished.count:
+            status.level, status.message = DiagnosticStatus.WARN, "messages not published: a slow subscriber"
         if self.schedule is not None:
             report = self.schedule.report(time.monotonic())
             values.update(report.to_dict())

@@ -51,6 +51,7 @@ from maglev_plant.graph_contract import (
     FORCE,
     GAP,
     PLANT_EVENTS,
+    Unpublished,
     publisher,
     subscription,
 )
@@ -128,6 +129,7 @@ class ExperimentNode(Node):
         self.rig_timeout_s = d("rig_timeout_s", 10.0, "Wait this long for the plant/controller services, s")
         self.channel = d("channel", 0, "Gap sensor whose sample drives the analysis (0 = first)")
         self.peer_timeout_s = d("peer_timeout_s", 3.0, "A running goal aborts when the plant is silent this long, s")
+        self.unpublished = Unpublished(self)
         self.pub_force = publisher(self, FORCE)
         self.pub_info = publisher(self, EXPERIMENT_INFO)
         self.pub_step = publisher(self, EXPERIMENT_SWEEP_STEP)
@@ -223,7 +225,7 @@ class ExperimentNode(Node):
         k = gap.sample_index
         if k <= self._last_index:
             if k == self._last_index and self._held is None and self._last_msg is not None:
-                self.pub_force.publish(self._last_msg)  # the plant re-sent a stalled sample
+                self.unpublished.publish(self.pub_force, self._last_msg)  # the plant re-sent a stalled sample
             return
         active = self._active
         if active is None:
@@ -261,7 +263,7 @@ class ExperimentNode(Node):
     def _answer(self, header: Any, index: int, force_n: float, offset: tuple[float, ...]) -> None:
         out = FORCE.wire.encode_values((header, index, force_n, offset))
         self._last_index, self._last_msg = index, out
-        self.pub_force.publish(out)
+        self.unpublished.publish(self.pub_force, out)
 
     # -- set-point changes ------------------------------------------------------------------------
     def _on_command(self, data: bytes) -> None:
