@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from maglev_control import ControllerRuntime, LinearController, controller_step, pack_controller
+from maglev_control.errors import ControllerDimensionError
+from maglev_control.kernel import controller_output, controller_update
 
 
 def _random_controller(rng: np.random.Generator, nd: int, p: int, m: int, limit: float) -> LinearController:
@@ -75,3 +79,38 @@ def test_saturated_command_is_exactly_the_limit() -> None:
     command, saturated = ControllerRuntime(ctrl).step(ctrl.y_ref + 100.0)
     assert saturated[0]
     assert command[0] in (ctrl.command_min[0], ctrl.command_max[0])
+
+
+@pytest.mark.parametrize("limits", [True, False])
+def test_continuous_form_is_the_continuous_equations(limits: bool) -> None:
+    # the same two kernels evaluate the continuous form: du = Cc xc + Dc e, xc' = Ac xc + By e + Bu du
+    rng = np.random.default_rng(11)
+    nc = 4  # a continuous order other than the discrete one (3)
+    ctrl = dataclasses.replace(
+        _random_controller(rng, 3, 2, 1, limit=0.5),
+        Ac=rng.normal(size=(nc, nc)), By=rng.normal(size=(nc, 2)), Bu=rng.normal(size=(nc, 1)),
+        Cc=rng.normal(size=(1, nc)),
+    )
+    data = pack_controller(ctrl, "continuous", limits=limits)
+    assert (data.form, data.n_states) == ("continuous", ctrl.n_states_continuous)
+    n_sat = 0
+    for _ in range(100):
+        xc, y = rng.normal(size=data.n_states), ctrl.y_ref + rng.normal(size=2)
+        du, cmd, sat, rate = np.empty(1), np.empty(1), np.empty(1, dtype=np.bool_), np.empty(data.n_states)
+        controller_output(data.params, data.n_states, 2, 1, xc, y, du, cmd, sat)
+        controller_update(data.params, data.n_states, 2, 1, xc, y, du, rate)
+        e = y - ctrl.y_ref
+        du_free = ctrl.Cc @ xc + ctrl.Dc @ e
+        du_ref = np.clip(du_free, ctrl.command_min - ctrl.u_ref, ctrl.command_max - ctrl.u_ref) if limits else du_free
+        np.testing.assert_allclose(du, du_ref, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(cmd, ctrl.u_ref + du_ref, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(rate, ctrl.Ac @ xc + ctrl.By @ e + ctrl.Bu @ du_ref, rtol=1e-10, atol=1e-10)
+        n_sat += int(sat.sum())
+    assert (n_sat > 0) == limits  # clipped only with the limits packed
+
+
+def test_unknown_form_is_refused_by_name() -> None:
+    ctrl = _random_controller(np.random.default_rng(1), 2, 2, 1, limit=1.0)
+    with pytest.raises(ControllerDimensionError) as info:
+        pack_controller(ctrl, "sampled")  # type: ignore[arg-type]
+    assert info.value.name == "form"

@@ -21,7 +21,7 @@ from maglev_experiments.simulation.orbits import (
     stability_limit,
 )
 from maglev_experiments.simulation.orbits.bifurcations import shift_distance
-from maglev_experiments.simulation.orbits.loop_field import closed_loop_kernels, dims_of
+from maglev_experiments.simulation.orbits.closed_loop import closed_loop_kernels, dims_of
 from maglev_plant.models import load_model
 
 # Inoue eq. (10), SI

@@ -10,14 +10,16 @@ Topics (relative names):
 Action ``run_experiment`` (maglev_interfaces/action/RunExperiment); service
 ``validate_experiment`` (ValidateExperiment: the goal's validation with the bad field named).
 
-Per gap sample the node makes exactly two calls on :class:`~.experiment_run.ExperimentRun`
-(``observe``, ``force_values``) and publishes; when idle it answers with zero force (or, with
-``hold_when_idle``, holds the lock-step plant until a goal starts). Set-point changes go through
-the controller's ``setpoint_gap_m`` parameter, timed so the new set point is first used at its
-scheduled sample: the force of the sample before is held back until the controller has answered
-that sample and accepted the parameter. A CONTACT, DROP, PEER_TIMEOUT or SECOND_PLANT on
-``plant_events`` aborts the goal, and so does a plant silent for ``peer_timeout_s`` during a goal or
-a second plant claiming the rig (``rig_claim``).
+Every rule of a run lives in the ROS-free :class:`~.experiment_session.ExperimentSession`: per gap
+sample the node makes one call on it (``on_sample``) and does what it answers (publish the dwell
+reports and the forcing, hold the sample for a set-point change, end the goal); plant events,
+the controller's answers and cancel requests are forwarded the same way. When idle the node answers
+with zero force (or, with ``hold_when_idle``, holds the lock-step plant until a goal starts).
+Set-point changes go through the controller's ``setpoint_gap_m`` parameter, timed so the new set
+point is first used at its scheduled sample: the force of the sample before is held back until the
+controller has answered that sample and accepted the parameter. A CONTACT, DROP, PEER_TIMEOUT or
+SECOND_PLANT on ``plant_events`` aborts the goal, and so does a plant silent for ``peer_timeout_s``
+during a goal or a second plant claiming the rig (``rig_claim``).
 At a goal's start the node reads the rig from the plant's and controller's parameters
 (:mod:`maglev_experiments.rig.info`) and, in lock-step, switches the plant's ``wait_for_force`` on for the run.
 """
@@ -26,7 +28,7 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from maglev_interfaces.action import RunExperiment
@@ -43,7 +45,7 @@ from maglev_experiments.errors import ExperimentStateError
 from maglev_experiments.nodes.goal_server import GoalServer
 from maglev_experiments.protocols import Protocol, ProtocolError
 from maglev_experiments.protocols.experiment_run import ExperimentRun, StepReport
-from maglev_experiments.rig.info import RigInfo
+from maglev_experiments.protocols.experiment_session import ExperimentSession
 from maglev_plant.graph_contract import (
     COIL_COMMAND,
     EXPERIMENT_INFO,
@@ -99,19 +101,11 @@ class _Held:
 
 @dataclass
 class _Active:
-    """The experiment in progress: its protocol, rig, run (from its first sample on) and outcome."""
+    """The experiment in progress: its ROS-free session and what the node holds for it."""
 
-    protocol: Protocol
-    rig: RigInfo | None
+    session: ExperimentSession
     outcome: Future
     goal_handle: Any = None
-    run: ExperimentRun | None = None
-    setpoints: list[tuple[int, float]] = field(default_factory=list)
-    applied: list[dict[str, Any]] = field(default_factory=list)
-    events: dict[str, int] = field(default_factory=dict)
-    event_details: list[str] = field(default_factory=list)
-    cancel: bool = False
-    started_s: float | None = None  # wall clock at the first sample
 
 
 class ExperimentNode(Node):
@@ -182,17 +176,14 @@ class ExperimentNode(Node):
             reference_gap_m=reference_gap_m,
             n_actuators=n_actuators,
         )
-        return self.arm(protocol, None, None, run).outcome
+        return self.arm(ExperimentSession(protocol, run=run), None).outcome
 
-    def arm(
-        self, protocol: Protocol, rig: RigInfo | None, goal_handle: Any, run: ExperimentRun | None = None
-    ) -> _Active:
-        """Make ``protocol`` the experiment, started at the next (or the held) gap sample.
+    def arm(self, session: ExperimentSession, goal_handle: Any) -> _Active:
+        """Make ``session`` the experiment, started at the next (or the held) gap sample.
 
-        ``rig`` is the rig read for a goal (``None`` with ``run`` given by :meth:`start`); the
-        returned record's ``outcome`` future completes with ``(outcome, message)``.
+        The returned record's ``outcome`` future completes with ``(outcome, message)``.
         """
-        self._active = _Active(protocol, rig, Future(), goal_handle, run)
+        self._active = _Active(session, Future(), goal_handle)
         self._last_gap_s = time.monotonic()
         self.busy = True
         if self.feedback_period_s > 0 and goal_handle is not None:
@@ -201,22 +192,6 @@ class ExperimentNode(Node):
             data, self._idle_gap = self._idle_gap, None
             self._on_gap(data)
         return self._active
-
-    def _begin(self, active: _Active, index: int) -> ExperimentRun:
-        rig = active.rig
-        assert rig is not None
-        run = ExperimentRun(
-            active.protocol,
-            rate_hz=rig.rate_hz,
-            start_index=index,
-            reference_gap_m=rig.setpoint_gap_m,
-            n_actuators=rig.n_actuators,
-        )
-        active.run = run
-        active.setpoints = [(max(k, index + 1), g) for k, g in run.setpoints]
-        if active.setpoints:
-            self._command_sub = subscription(self, COIL_COMMAND, self._on_command, raw=True)
-        return run
 
     # -- per sample -------------------------------------------------------------------------------
     def _on_gap(self, data: bytes) -> None:
@@ -234,31 +209,26 @@ class ExperimentNode(Node):
             else:
                 self._answer(gap.header, k, 0.0, ())
             return
-        run = active.run
-        if run is None:
-            if active.rig is None:
-                return  # start() without a rate cannot happen; the action path always has a rig
-            run = self._begin(active, k)
+        session = active.session
         stamp = gap.header.stamp
-        for report in run.observe(k, stamp.sec * 1_000_000_000 + stamp.nanosec, gap.gap_m[self.channel]):
+        step = session.on_sample(k, stamp.sec * 1_000_000_000 + stamp.nanosec, gap.gap_m[self.channel],
+                                 time.perf_counter())
+        if session.needs_commands and self._command_sub is None:
+            self._command_sub = subscription(self, COIL_COMMAND, self._on_command, raw=True)
+        for report in step.reports:
             self._publish_step(report)
-        if k == run.start_index:
-            active.started_s = time.perf_counter()
+        if step.started:
             self._publish_info("start")
-        if active.cancel:
-            self._finish("canceled", "cancelled on request")
-        elif run.done:
-            self._finish("succeeded", "")
-        if self._active is None:  # finished at this sample: answer it as idle
-            self._on_gap(data)
+        if step.ended is not None:
+            self._finish(*step.ended)
+            self._on_gap(data)  # ended at this sample: answer it as idle
             return
-        force_n, offset = run.force_values(k)
-        if active.setpoints and active.setpoints[0][0] <= k + 1:
-            self._held = _Held(gap.header, k, force_n, offset, active.setpoints[0][1])
+        if step.setpoint_gap_m is not None:
+            self._held = _Held(gap.header, k, step.force_n, step.offset, step.setpoint_gap_m)
             self._last_index = k
             self._request_setpoint()
             return
-        self._answer(gap.header, k, force_n, offset)
+        self._answer(gap.header, k, step.force_n, step.offset)
 
     def _answer(self, header: Any, index: int, force_n: float, offset: tuple[float, ...]) -> None:
         out = FORCE.wire.encode_values((header, index, force_n, offset))
@@ -276,8 +246,9 @@ class ExperimentNode(Node):
         if held is None or active is None or held.requested or self._last_command_index < held.index:
             return  # wait until the controller has answered this sample with the old set point
         held.requested = True
-        assert active.rig is not None  # set-point changes come only with a goal, which read the rig
-        client = self.param_clients[active.rig.controller_node]
+        rig = active.session.rig
+        assert rig is not None  # set-point changes come only with a goal, which read the rig
+        client = self.param_clients[rig.controller_node]
         future = client.set_parameters([Parameter("setpoint_gap_m", value=held.setpoint_gap_m)])
         future.add_done_callback(self._on_setpoint_done)
 
@@ -287,33 +258,22 @@ class ExperimentNode(Node):
             return
         response = future.result()
         result = response.results[0] if response is not None else None
-        active.setpoints.pop(0)
-        ok = result is not None and result.successful
-        active.applied.append(
-            {
-                "sample_index": held.index + 1,
-                "setpoint_gap_m": held.setpoint_gap_m,
-                "accepted": ok,
-                "reason": "" if result is None else result.reason,
-            }
-        )
-        if not ok:
-            why = "no answer" if result is None else result.reason
-            self._finish("aborted", f"controller rejected setpoint_gap_m = {held.setpoint_gap_m} m: {why}")
+        ended = active.session.on_setpoint_answer(
+            held.index + 1, held.setpoint_gap_m, None if result is None else result.successful,
+            "" if result is None else result.reason)
+        if ended is not None:
+            self._finish(*ended)
             held = _Held(held.header, held.index, 0.0, (), held.setpoint_gap_m)
         self._answer(held.header, held.index, held.force_n, held.offset)
 
     # -- events, cancel, feedback -----------------------------------------------------------------
     def _on_event(self, msg: PlantEvent) -> None:
-        active = self._active
-        if active is None or active.run is None or msg.sample_index < active.run.start_index:
+        if self._active is None:
             return
         name = EVENT_NAMES.get(msg.kind, str(msg.kind))
-        active.events[name] = active.events.get(name, 0) + 1
-        if len(active.event_details) < 20:
-            active.event_details.append(f"sample {msg.sample_index}: {name}: {msg.detail}")
-        if msg.kind in FAULT_KINDS:
-            self._finish("aborted", f"plant {name} at sample {msg.sample_index}: {msg.detail}")
+        ended = self._active.session.on_event(name, msg.sample_index, msg.detail, fault=msg.kind in FAULT_KINDS)
+        if ended is not None:
+            self._finish(*ended)
 
     def _on_second_plant(self, keeper: Claim, intruder: Claim) -> None:
         text = f"two plants claim this rig: {keeper.describe()} and {intruder.describe()}"
@@ -323,7 +283,7 @@ class ExperimentNode(Node):
 
     def _watch_plant(self) -> None:
         active = self._active
-        if active is None or active.run is None:
+        if active is None or not active.session.running:
             return
         silent_s = time.monotonic() - self._last_gap_s
         if silent_s >= self.peer_timeout_s:
@@ -335,13 +295,13 @@ class ExperimentNode(Node):
     def request_cancel(self, goal_handle: Any) -> None:
         """Stop the experiment of ``goal_handle`` at the next sample (zero force from then on)."""
         if self._active is not None and self._active.goal_handle is goal_handle:
-            self._active.cancel = True
+            self._active.session.request_cancel()
 
     def _publish_feedback(self) -> None:
         active = self._active
-        if active is None or active.run is None or active.goal_handle is None:
+        if active is None or active.session.run is None or active.goal_handle is None:
             return
-        run = active.run
+        run = active.session.run
         active.goal_handle.publish_feedback(
             RunExperiment.Feedback(
                 progress=run.progress,
@@ -359,10 +319,11 @@ class ExperimentNode(Node):
     def _publish_info(self, event: str, **fields: Any) -> None:
         active = self._active
         record: dict[str, Any] = {"event": event, **fields}
-        if active is not None and active.run is not None and active.rig is not None:
+        if active is not None:
             goal = "" if active.goal_handle is None else bytes(active.goal_handle.goal_id.uuid).hex()
-            meta = active.rig.metadata(active.protocol.name, active.run.metadata_params(), goal_id=goal)
-            record["metadata"] = json.loads(meta.to_json())
+            meta = active.session.metadata(goal)
+            if meta is not None:
+                record["metadata"] = meta
         self.pub_info.publish(String(data=json.dumps(record)))
 
     # -- finishing --------------------------------------------------------------------------------
@@ -370,17 +331,8 @@ class ExperimentNode(Node):
         active = self._active
         if active is None:
             return
-        summary: dict[str, Any] = (
-            active.run.summary() if active.run is not None else {"protocol": active.protocol.describe()})
-        wall_s = None if active.started_s is None else time.perf_counter() - active.started_s
-        summary.update(
-            outcome=outcome,
-            message=message,
-            events=active.events,
-            event_details=active.event_details,
-            setpoint_changes=active.applied,
-            wall_s=wall_s,
-        )
+        outcome, message = active.session.end(outcome, message)
+        summary = active.session.summary(time.perf_counter())
         self.last_summary = summary
         self._publish_info(
             "end",

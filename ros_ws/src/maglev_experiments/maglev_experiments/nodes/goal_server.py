@@ -20,6 +20,7 @@ from std_msgs.msg import String
 from maglev_experiments.errors import GraphError
 from maglev_experiments.protocols import ProtocolError
 from maglev_experiments.protocols.experiment_run import protocol_from_goal
+from maglev_experiments.protocols.experiment_session import ExperimentSession
 from maglev_experiments.rig.info import read_rig, set_value
 
 if TYPE_CHECKING:
@@ -94,7 +95,7 @@ class GoalServer:
             self.node.busy = False
             goal_handle.abort()
             return RunExperiment.Result(success=False, message=str(exc), summary_json="{}")
-        active = self.node.arm(protocol, rig, goal_handle)
+        active = self.node.arm(ExperimentSession(protocol, rig=rig), goal_handle)
         finished = await active.outcome
         assert finished is not None  # the node sets an (outcome, message) pair and never cancels it
         outcome, message = finished

@@ -1,7 +1,7 @@
 """The ROS-free core of the experiment node: one protocol run, sample by sample.
 
-The node forwards every new gap sample as :meth:`ExperimentRun.observe` and publishes
-:meth:`ExperimentRun.excitation` for it; nothing else happens per sample. Protocol time is
+The experiment's state machine (:mod:`.experiment_session`, which the node forwards to) passes every
+new gap sample to :meth:`ExperimentRun.observe` and answers it with :meth:`ExperimentRun.force_values`. Protocol time is
 ``(index - start_index) / rate_hz``, so a run started at sample 0 sees exactly the inputs of
 :func:`maglev_experiments.simulation.runner.run_loop` with the same protocol.
 

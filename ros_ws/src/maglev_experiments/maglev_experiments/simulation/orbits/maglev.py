@@ -2,7 +2,7 @@
 
 ``build_loop(LoopSpec(...))`` loads the plant with :func:`maglev_plant.models.load_model`, designs the
 controller with :func:`maglev_control.get_law` on the plant's linearisation, and composes their
-compiled kernels (:mod:`.loop` for the continuous form, :mod:`.sampled` for the sampled-data form).
+compiled kernels (:mod:`.closed_loop`: the continuous form there, the sampled-data form in :mod:`.sampled`).
 The equations are those of the nodes; nothing is re-typed here.
 
 Continuable parameters: ``f0_n``; every numeric field of the plant's parameter set (the controller
@@ -21,8 +21,10 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from maglev_control.kernel import Form as KernelForm
+from maglev_control.kernel import pack_controller
+from maglev_experiments.simulation.orbits.closed_loop import closed_loop_kernels, dims_of, pack
 from maglev_experiments.simulation.orbits.errors import OptionError, SystemDefinitionError
-from maglev_experiments.simulation.orbits.loop_field import closed_loop_kernels, dims_of, pack
 from maglev_experiments.simulation.orbits.sampled import sampled_system
 from maglev_experiments.simulation.orbits.system import ForcedSystem, forced_response_scale, stable_step_s
 
@@ -56,6 +58,10 @@ class LoopSpec:
         Controller sample period (s): the discrete form's period (also passed to the design).
     steps_per_period : int
         Minimum integration steps per forcing period (continuous form).
+    substep_s : float
+        Longest RK4 substep of the plant inside a sample (sampled form), s. 250 us (4 substeps at
+        1 kHz) by default; the plant node's own integrator uses the parameter set's
+        ``max_substep_s`` and holds the force over the sample, where this form follows the cosine.
     """
 
     model: str
@@ -67,12 +73,15 @@ class LoopSpec:
     form: Form = "continuous"
     dt_s: float = 1e-3
     steps_per_period: int = 128
+    substep_s: float = 2.5e-4
 
     def __post_init__(self) -> None:
         if self.form not in ("continuous", "sampled"):
             raise OptionError("form", f"must be 'continuous' or 'sampled', not {self.form!r}")
         if not (math.isfinite(self.dt_s) and self.dt_s > 0.0):
             raise OptionError("dt_s", f"must be finite and > 0, not {self.dt_s}")
+        if not (math.isfinite(self.substep_s) and self.substep_s > 0.0):
+            raise OptionError("substep_s", f"must be finite and > 0, not {self.substep_s}")
         if not (math.isfinite(self.f0_n) and self.f0_n >= 0.0):
             raise OptionError("f0_n", f"must be finite and >= 0, not {self.f0_n}")
         object.__setattr__(
@@ -107,15 +116,12 @@ def build_loop(spec: LoopSpec) -> ForcedSystem:
     if np.any(lin.D != 0.0):
         raise SystemDefinitionError("D", "the plant output must not feed through the command (D = 0)")
     kern = plant.kernels()
-    matrices = ctrl.continuous_matrices() if spec.form == "continuous" else ctrl.discrete_matrices()
-    nc = matrices[0].shape[0]
+    form: KernelForm = "continuous" if spec.form == "continuous" else "discrete"
+    nc = pack_controller(ctrl, form, limits=False).n_states
     dims = dims_of(lin.n_states, lin.n_inputs, lin.n_outputs, nc, kern.params.size)
 
     def packer(plant_params: FloatArray, controller: Any) -> FloatArray:
-        mats = (
-            controller.continuous_matrices() if spec.form == "continuous" else controller.discrete_matrices()
-        )
-        return pack(plant_params, lin.C, controller.y_ref, controller.u_ref, mats)
+        return pack(plant_params, lin.C, pack_controller(controller, form, limits=False))
 
     p0 = packer(kern.params, ctrl)
     setters: dict[str, Callable[[float], FloatArray]] = {}

@@ -27,18 +27,18 @@ import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
+from maglev_control.kernel import block_offsets
+from maglev_experiments.simulation.orbits.closed_loop import Dims, loop_law
 from maglev_experiments.simulation.orbits.flow import TWO_PI, FlowKernels, extremes, sweep_and_trajectory
-from maglev_experiments.simulation.orbits.loop_field import Dims
 from maglev_experiments.simulation.orbits.system import ForcedSystem, forced_response_scale
 
 FloatArray = NDArray[np.float64]
 _CACHE: dict[tuple[int, int, Dims], FlowKernels] = {}
-SUBSTEP_S = 2.5e-4  # longest RK4 substep of the plant inside a sample (the shipped sets' max_substep_s)
 
 
 def sampled_kernels(rhs: Callable, jac: Callable, dims: Dims) -> FlowKernels:
     """Compiled sampled-data kernels for plant ``rhs``/``jac`` and dims (cached). The parameter vector is
-    :func:`.loop.pack` with the discrete matrices, then the number of RK4 substeps per sample."""
+    :func:`.closed_loop.pack` of the discrete form, then the number of RK4 substeps per sample."""
     key = (id(rhs), id(jac), dims)
     if key not in _CACHE:
         _CACHE[key] = _build(rhs, jac, dims)
@@ -47,47 +47,11 @@ def sampled_kernels(rhs: Callable, jac: Callable, dims: Dims) -> FlowKernels:
 
 def _build(plant_rhs: Callable, plant_jac: Callable, dims: Dims) -> FlowKernels:
     n_p, m, q, nd, n_pp = dims
-    o_c = n_pp
-    o_yr = o_c + q * n_p
-    o_ur = o_yr + q
-    o_ad = o_ur + m
-    o_by = o_ad + nd * nd
-    o_bu = o_by + nd * q
-    o_cd = o_bu + nd * m
-    o_dd = o_cd + m * nd
-    o_nsub = o_dd + m * q
+    o_ctrl = n_pp + q * n_p
+    o_by, o_bu, o_cd, o_dd, o_yr, *_, o_end = (o_ctrl + o for o in block_offsets(nd, q, m))
+    o_nsub = o_end
     n = n_p + nd
-
-    @nb.njit(cache=False)
-    def law(z, p):
-        """``(e (q,), du (m,), u (m,), xc_next (nd,))`` of the discrete law at state ``z``."""
-        e = np.empty(q)
-        for i in range(q):
-            acc = -p[o_yr + i]
-            for j in range(n_p):
-                acc += p[o_c + i * n_p + j] * z[j]
-            e[i] = acc
-        du = np.empty(m)
-        u = np.empty(m)
-        for i in range(m):
-            acc = 0.0
-            for j in range(nd):
-                acc += p[o_cd + i * nd + j] * z[n_p + j]
-            for j in range(q):
-                acc += p[o_dd + i * q + j] * e[j]
-            du[i] = acc
-            u[i] = p[o_ur + i] + acc
-        xc = np.empty(nd)
-        for i in range(nd):
-            acc = 0.0
-            for j in range(nd):
-                acc += p[o_ad + i * nd + j] * z[n_p + j]
-            for j in range(q):
-                acc += p[o_by + i * q + j] * e[j]
-            for j in range(m):
-                acc += p[o_bu + i * m + j] * du[j]
-            xc[i] = acc
-        return e, du, u, xc
+    law = loop_law(dims)
 
     @nb.njit(cache=False)
     def plant_flow(x, u, s0, hs, nsub, period_s, f0_n, pp, obs, omax, omin, om, o1):
@@ -150,10 +114,10 @@ def _build(plant_rhs: Callable, plant_jac: Callable, dims: Dims) -> FlowKernels:
         big = np.zeros((n, n + 2))  # [Phi | dz/dT | dz/df0] of the whole flow
         for i in range(n):
             big[i, i] = 1.0
-        c_mat = p[o_c:o_yr].reshape(q, n_p)
+        c_mat = p[n_pp:o_ctrl].reshape(q, n_p)
         cd = p[o_cd:o_dd].reshape(m, nd)
-        dd = p[o_dd:o_nsub].reshape(m, q)
-        ad = p[o_ad:o_by].reshape(nd, nd)
+        dd = p[o_dd:o_yr].reshape(m, q)
+        ad = p[o_ctrl:o_by].reshape(nd, nd)
         byd = p[o_by:o_bu].reshape(nd, q)
         bud = p[o_bu:o_cd].reshape(nd, m)
         g = np.zeros((m, n))  # d du / d z
@@ -215,7 +179,7 @@ def sampled_system(
     nd = dims[3]
     scale_c = np.full(nd, max(float(np.max(np.abs(ctrl.Dd @ lin.C) @ scale_p)), 1e-9))  # command units
     scale = np.concatenate([scale_p, scale_c])
-    nsub = float(max(1, math.ceil(spec.dt_s / SUBSTEP_S - 1e-9)))
+    nsub = float(max(1, math.ceil(spec.dt_s / spec.substep_s - 1e-9)))
 
     def extend(p: FloatArray) -> FloatArray:
         return np.append(p, nsub)  # the substep count rides at the end of p
