@@ -292,5 +292,10 @@ def test_sample_index_is_read_from_the_bytes_of_every_per_sample_type() -> None:
             msg = topic.msg_type(sample_index=2**40 + 7)
             msg.header.frame_id = frame_id
             assert sample_index_of(serialize_message(msg)) == 2**40 + 7, (topic.name, frame_id)
+        # and as the layout engine places it (the codec's bytes), for every frame id length mod 8
+        for n in range(17):
+            data = topic.wire.encode_values(topic.wire.defaults._replace(
+                header=((3, 4), "f" * n), sample_index=2**33 + n))
+            assert sample_index_of(data) == 2**33 + n, (topic.name, n)
     with pytest.raises(CdrIndexError, match="data: 6 bytes"):
         sample_index_of(b"\x00\x01\x00\x00ab")

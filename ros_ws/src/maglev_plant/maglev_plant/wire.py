@@ -32,6 +32,7 @@ import struct
 from collections.abc import Callable
 from typing import Any
 
+from maglev_plant.cdr import ENCAPSULATION_BYTES, Field, Slot, place, signature_of
 from maglev_plant.errors import UnsupportedFieldError, WireFormatError
 from maglev_plant.wire_types import (
     _CDR_LE,
@@ -40,7 +41,6 @@ from maglev_plant.wire_types import (
     ENCAPSULATION,
     _compile_tree,
     _defaults,
-    _Leaf,
     _no_record,
     _Node,
     _Source,
@@ -111,7 +111,7 @@ class WireCodec:
     def __init__(self, msg_class: type) -> None:
         self.msg_class = msg_class
         self.msgtype = msgtype_of(msg_class)
-        self._leaves: list[_Leaf] = []
+        self._leaves: list[Field] = []
         self._tree = _compile_tree(msg_class, "", self._leaves)
         self.record = self._tree.record
         self.defaults = _defaults(self._tree, msg_class())
@@ -218,7 +218,7 @@ class WireCodec:
                     return bad
             return None
 
-        def leaf(spec: _Leaf, value: Any) -> WireFormatError | None:
+        def leaf(spec: Field, value: Any) -> WireFormatError | None:
             try:
                 if spec.kind == "prim":
                     struct.pack("<" + spec.code, value)
@@ -240,40 +240,43 @@ class WireCodec:
     def _layout(self, key: tuple) -> tuple[str, list[Any], int]:
         """Struct format, per-leaf tuple indices, and size in bytes of the layout of ``key``.
 
-        ``key`` holds per string its byte count without the NUL (-1 for a zero length prefix),
-        per sequence its length, per sequence of strings the tuple of its strings' byte counts.
-        Per leaf: prim -> index; string -> (prefix index, content index (None for -1), byte count);
-        seq -> (prefix index, start, stop); strseq -> (prefix index, [string entries]).
+        ``key`` is the :mod:`~maglev_plant.cdr` signature (per string its byte count without the
+        NUL, -1 for a zero length prefix; per sequence its length; per sequence of strings the
+        tuple of their counts); the engine places the fields, this turns the places into one
+        ``struct`` format. Per leaf: prim -> index; string -> (prefix index, content index (None
+        for -1), byte count); seq -> (prefix index, start, stop); strseq -> (prefix index, [string entries]).
         """
-        where: list[Any]  # per leaf: an int or a tuple, by kind (see above)
-        fmt, where, lengths = ["<H2x"], [], iter(key)
-        pos, idx = 0, 1  # pos relative to the byte after the header; idx into the unpacked tuple
+        slots, size = place(self._leaves, key)
+        where: list[Any] = []  # per leaf: an int or a tuple, by kind (see above)
+        fmt = ["<H2x"]  # the header: '<H' reads the encapsulation kind
+        pos, idx = ENCAPSULATION_BYTES, 1  # pos: bytes covered by fmt; idx into the unpacked tuple
 
-        def take(code: str, size: int, align: int, items: int) -> int:
+        def put(offset: int | None, code: str, size: int, items: int) -> int:
             nonlocal pos, idx
-            pad = -pos % align
+            assert offset is not None  # the codec's field kinds have every prefix and element placed
+            pad = offset - pos
             fmt.append(f"{pad}x{code}" if pad else code)
-            pos += pad + size
-            idx += items
+            pos, idx = offset + size, idx + items
             return idx - items
 
-        def string(n: int) -> tuple[int, int | None, int]:
-            prefix = take("I", 4, 4, 1)
-            return prefix, (take(f"{n}sx", n + 1, 1, 1) if n >= 0 else None), n
+        def string(slot: Slot) -> tuple[int, int | None, int]:
+            prefix = put(slot.prefix, "I", 4, 1)
+            if slot.offset is None:
+                return prefix, None, -1
+            return prefix, put(slot.offset, f"{slot.count}sx", slot.count + 1, 1), slot.count
 
-        for leaf in self._leaves:
+        for leaf, slot in zip(self._leaves, slots, strict=True):
             if leaf.kind == "prim":
-                where.append(take(leaf.code, leaf.size, leaf.size, 1))
+                where.append(put(slot.offset, leaf.code, leaf.size, 1))
             elif leaf.kind == "string":
-                where.append(string(next(lengths)))
+                where.append(string(slot))
             elif leaf.kind == "seq":
-                n, prefix = next(lengths), take("I", 4, 4, 1)
-                start = take(f"{n}{leaf.code}", n * leaf.size, leaf.size, n) if n else idx
+                n, prefix = slot.count, put(slot.prefix, "I", 4, 1)
+                start = put(slot.offset, f"{n}{leaf.code}", n * leaf.size, n) if n else idx
                 where.append((prefix, start, start + n))
             else:
-                counts = next(lengths)
-                where.append((take("I", 4, 4, 1), [string(n) for n in counts]))
-        return "".join(fmt), where, 4 + pos
+                where.append((put(slot.prefix, "I", 4, 1), [string(s) for s in slot.items]))
+        return "".join(fmt), where, size
 
     # -- decoding ---------------------------------------------------------------------------------
 
@@ -345,53 +348,7 @@ class WireCodec:
 
     def _walk(self, data: bytes | bytearray | memoryview) -> tuple:
         """Length signature of ``data``, checking every bound and string (slow, names the field)."""
-        total, u32 = len(data), struct.Struct("<I").unpack_from
-        if total < 4 or data[:2] != ENCAPSULATION[:2]:
+        if len(data) < 4 or data[:2] != ENCAPSULATION[:2]:
             head = bytes(data[:4]).hex(" ")
-            why = f"not little-endian CDR (encapsulation header {head!r})"
-            raise WireFormatError(self.msgtype, None, why)
-        key: list[Any]  # per leaf: an int (string, sequence) or a tuple of ints (sequence of strings)
-        pos, key = 4, []
-
-        def need(leaf: _Leaf, end: int, what: str) -> None:
-            if end > total:
-                why = f"buffer too short: {what} needs {end} bytes, has {total}"
-                raise WireFormatError(self.msgtype, leaf.path, why)
-
-        def prefix(leaf: _Leaf) -> int:
-            nonlocal pos
-            pos += -(pos - 4) % 4
-            need(leaf, pos + 4, "length prefix")
-            pos += 4
-            return u32(data, pos - 4)[0]
-
-        def string(leaf: _Leaf) -> int:
-            nonlocal pos
-            n = prefix(leaf)
-            need(leaf, pos + n, f"string of {n} bytes")
-            try:
-                str(data[pos : pos + n - 1] if n else b"", "utf-8")
-            except UnicodeDecodeError as exc:
-                raise WireFormatError(self.msgtype, leaf.path, f"string is not UTF-8: {exc}") from None
-            pos += n
-            return n - 1
-
-        for leaf in self._leaves:
-            if leaf.kind == "prim":
-                pos += -(pos - 4) % leaf.size
-                need(leaf, pos + leaf.size, leaf.typ)
-                pos += leaf.size
-            elif leaf.kind == "string":
-                key.append(string(leaf))
-            elif leaf.kind == "seq":
-                n = prefix(leaf)
-                if n:
-                    pos += -(pos - 4) % leaf.size
-                    need(leaf, pos + n * leaf.size, f"sequence of {n} elements")
-                    pos += n * leaf.size
-                key.append(n)
-            else:
-                n = prefix(leaf)
-                need(leaf, pos + 4 * n, f"sequence of {n} strings")
-                key.append(tuple(string(leaf) for _ in range(n)))
-        return tuple(key)
+            raise WireFormatError(self.msgtype, None, f"not little-endian CDR (encapsulation header {head!r})")
+        return signature_of(self._leaves, data, self.msgtype)

@@ -4,7 +4,9 @@ Every per-sample message of the graph (:data:`maglev_plant.graph_contract.PER_SA
 starts with ``std_msgs/Header header`` then ``uint64 sample_index``. In little-endian XCDR1 (see
 ``maglev_plant.wire``) that is: the 4-byte encapsulation header, ``int32 sec`` and ``uint32
 nanosec``, the ``frame_id`` length prefix ``n`` (counting the NUL) and its bytes, then
-``sample_index`` aligned to 8 bytes from byte 4.
+``sample_index`` aligned to 8 bytes from byte 4: the place :mod:`maglev_plant.cdr` gives it (the
+test reads it from the codec's bytes for every frame id length), written out here because this
+runs once per received sample.
 """
 
 from __future__ import annotations

@@ -3,7 +3,8 @@
 :func:`_compile_tree` reads ``get_fields_and_field_types()`` of a rosidl-generated class (nested
 types through their own classes) into ``_Node`` / ``_Leaf`` records with each field's struct code,
 size and kind; :class:`_Source` holds the Python source the codec generates from that tree. Used
-by :mod:`maglev_plant.wire`, which has the wire format's description.
+by :mod:`maglev_plant.wire`; the leaves are :class:`maglev_plant.cdr.Field`, placed by the layout
+engine :mod:`maglev_plant.cdr`.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import Any, Protocol, cast
 
+from maglev_plant.cdr import Field
 from maglev_plant.errors import UnsupportedFieldError
 
 ENCAPSULATION = b"\x00\x01\x00\x00"
@@ -30,17 +32,6 @@ _PRIMITIVES: dict[str, tuple[str, int]] = {
 }  # fmt: skip
 _STAMP_TYPES = frozenset({"builtin_interfaces/msg/Time", "builtin_interfaces/msg/Duration"})
 _ENCODE_ERRORS = (struct.error, TypeError, ValueError, AttributeError, OverflowError)
-
-
-@dataclass(frozen=True)
-class _Leaf:
-    """A non-message field. kind: 'prim' | 'string' | 'seq' (of primitives) | 'strseq'."""
-
-    path: str
-    kind: str
-    typ: str
-    code: str = ""
-    size: int = 0
 
 
 class _RosidlClass(Protocol):
@@ -93,21 +84,21 @@ def _resolve(type_name: str) -> type:
     return getattr(importlib.import_module(f"{pkg}.msg"), name)
 
 
-def _leaf_of(path: str, typ: str) -> _Leaf | None:
+def _leaf_of(path: str, typ: str) -> Field | None:
     if typ in _PRIMITIVES:
-        return _Leaf(path, "prim", typ, *_PRIMITIVES[typ])
+        return Field(path, "prim", typ, *_PRIMITIVES[typ])
     if typ == "string":
-        return _Leaf(path, "string", typ)
+        return Field(path, "string", typ)
     if typ.startswith("sequence<") and typ.endswith(">"):
         elem = typ[len("sequence<") : -1]
         if elem in _PRIMITIVES:
-            return _Leaf(path, "seq", typ, *_PRIMITIVES[elem])
+            return Field(path, "seq", typ, *_PRIMITIVES[elem])
         if elem == "string":
-            return _Leaf(path, "strseq", typ)
+            return Field(path, "strseq", typ)
     return None
 
 
-def _compile_tree(msg_class: type, prefix: str, leaves: list[_Leaf]) -> _Node:
+def _compile_tree(msg_class: type, prefix: str, leaves: list[Field]) -> _Node:
     fields = fields_of(msg_class)
     if not fields:
         raise UnsupportedFieldError(f"{msgtype_of(msg_class)}: messages without fields are not supported")

@@ -1,15 +1,14 @@
 """Fixed CDR layouts: decode (and encode) many serialized messages of one type at once.
 
 A message whose strings and sequences have the same lengths in every sample has every field at
-the same byte offset. :func:`compile_layout` walks one sample with the type's field definitions
-(rosbags ``Typesdict``) to find those offsets; :meth:`CdrLayout.decode` then reads a whole
+the same byte offset. :func:`compile_layout` reads the type's fields from its definitions (rosbags
+``Typesdict``) and has the layout engine (:mod:`maglev_plant.cdr`, which the hot-topic codec uses
+too) read one sample's lengths and place the fields; :meth:`CdrLayout.decode` then reads a whole
 ``(n, size)`` byte matrix through one numpy structured view. :meth:`CdrLayout.matches` checks
 the length prefixes (and the size) so a row with a different layout is never misread.
 
-Alignment follows XCDR1 as rosbags and Fast-CDR write it: relative to the byte after the 4-byte
-encapsulation header, primitives aligned to their size, lengths to 4, no alignment for an empty
-sequence. Trailing bytes after the last field (end padding, or the slack of rclpy's
-``serialize_message``, whose buffer is sized by an over-estimate) are accepted and ignored.
+Trailing bytes after the last field (end padding, or the slack of rclpy's ``serialize_message``,
+whose buffer is sized by an over-estimate) are accepted and ignored.
 """
 
 from __future__ import annotations
@@ -21,24 +20,19 @@ from typing import Any
 import numpy as np
 from rosbags.interfaces import Nodetype
 
+from maglev_plant.cdr import ENCAPSULATION_BYTES, Field, Slot, byte_order, place, signature_of
+from maglev_plant.errors import WireFormatError
+
 from .errors import LayoutError
 
-ENCAPSULATION_BYTES = 4
+#: rosbags primitive name -> (struct code, size); numpy type of a struct code.
 _PRIMITIVES: dict[str, tuple[str, int]] = {
-    "bool": ("?", 1),
-    "byte": ("u1", 1),
-    "char": ("u1", 1),
-    "int8": ("i1", 1),
-    "uint8": ("u1", 1),
-    "int16": ("i2", 2),
-    "uint16": ("u2", 2),
-    "int32": ("i4", 4),
-    "uint32": ("u4", 4),
-    "int64": ("i8", 8),
-    "uint64": ("u8", 8),
-    "float32": ("f4", 4),
-    "float64": ("f8", 8),
-}
+    "bool": ("?", 1), "byte": ("B", 1), "char": ("B", 1), "int8": ("b", 1), "uint8": ("B", 1),
+    "int16": ("h", 2), "uint16": ("H", 2), "int32": ("i", 4), "uint32": ("I", 4),
+    "int64": ("q", 8), "uint64": ("Q", 8), "float32": ("f", 4), "float64": ("d", 8),
+}  # fmt: skip
+_NUMPY = {"?": "?", "B": "u1", "b": "i1", "h": "i2", "H": "u2", "i": "i4", "I": "u4", "q": "i8", "Q": "u8",
+          "f": "f4", "d": "f8"}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -121,75 +115,72 @@ class CdrLayout:
         return out
 
 
-class _Walker:
-    def __init__(self, sample: bytes, typedefs: Mapping[str, Any]) -> None:
-        self.buf = sample
-        self.defs = typedefs
-        self.pos = 0  # relative to the end of the encapsulation header
-        self.columns: list[Column] = []
-        self.checks: list[tuple[int, bytes]] = [(0, sample[:ENCAPSULATION_BYTES])]
-        self.endian = "<" if sample[1] == 1 else ">"
-
-    def align(self, size: int) -> None:
-        self.pos += -self.pos % size
-
-    def u32(self) -> int:
-        self.align(4)
-        start = ENCAPSULATION_BYTES + self.pos
-        if start + 4 > len(self.buf):
-            raise LayoutError("sample is shorter than its type needs")
-        self.checks.append((start, self.buf[start : start + 4]))
-        self.pos += 4
-        return int.from_bytes(self.buf[start : start + 4], "little" if self.endian == "<" else "big")
-
-    def primitive(self, name: str, typ: str, shape: tuple[int, ...]) -> None:
-        code, size = _PRIMITIVES[typ]
-        count = int(np.prod(shape)) if shape else 1
-        dtype = code if size == 1 else self.endian + code
-        if count == 0:  # an empty sequence is not aligned; keep a (n, 0) column
-            self.columns.append(Column(name, ENCAPSULATION_BYTES + self.pos, dtype, shape))
-            return
-        self.align(size)
-        self.columns.append(Column(name, ENCAPSULATION_BYTES + self.pos, dtype, shape))
-        self.pos += size * count
-
-    def string(self) -> None:
-        length = self.u32()  # includes the terminating NUL
-        self.pos += length
-
-    def element(self, name: str, desc: tuple[Any, Any], shape: tuple[int, ...] = ()) -> None:
-        kind, arg = desc
-        count = shape[0] if shape else 1
-        if kind == Nodetype.BASE:
-            typ = arg[0]
-            if typ in _PRIMITIVES:
-                self.primitive(name, typ, shape)
-            elif typ == "string":
-                for _ in range(count):
-                    self.string()
-            else:
-                raise LayoutError(f"{name}: type {typ!r} has no fixed layout")
-        elif kind == Nodetype.NAME:
-            for i in range(count):
-                self.message(arg, f"{name}[{i}]." if shape else f"{name}.")
+def fields_of(msgtype: str, typedefs: Mapping[str, Any], path: str = "") -> tuple[Field, ...]:
+    """The :class:`~maglev_plant.cdr.Field` tuple of ``msgtype`` from rosbags field definitions
+    (nested messages flattened; a sequence or array of messages keeps its element's fields)."""
+    if msgtype not in typedefs:
+        raise LayoutError(f"{path or msgtype}: no definition for {msgtype}")
+    out: list[Field] = []
+    for fname, (kind, arg) in typedefs[msgtype][1]:
+        name = path + fname
+        if kind == Nodetype.NAME:
+            out += fields_of(arg, typedefs, name + ".")
+        elif kind == Nodetype.BASE:
+            out.append(_base(name, arg[0], None, scalar=True))
         else:
-            raise LayoutError(f"{name}: nested arrays are not supported")
-
-    def message(self, msgtype: str, prefix: str) -> None:
-        if msgtype not in self.defs:
-            raise LayoutError(f"{prefix or msgtype}: no definition for {msgtype}")
-        for fname, (kind, arg) in self.defs[msgtype][1]:
-            name = prefix + fname
-            if kind in (Nodetype.BASE, Nodetype.NAME):
-                self.element(name, (kind, arg))
+            (elem_kind, elem_arg), length = arg
+            fixed = int(length) if kind == Nodetype.ARRAY else None
+            if elem_kind == Nodetype.BASE:
+                out.append(_base(name, elem_arg[0], fixed, scalar=False))
+            elif elem_kind == Nodetype.NAME:
+                out.append(Field(name, "msgseq", elem_arg, fixed=fixed, element=fields_of(elem_arg, typedefs)))
             else:
-                elem, length = arg
-                count = self.u32() if kind == Nodetype.SEQUENCE else int(length)
-                self.element(name, elem, (count,))
+                raise LayoutError(f"{name}: nested arrays are not supported")
+    return tuple(out)
+
+
+def _base(name: str, typ: str, fixed: int | None, *, scalar: bool) -> Field:
+    if typ in _PRIMITIVES:
+        code, size = _PRIMITIVES[typ]
+        return Field(name, "prim" if scalar else "seq", typ, code, size, fixed)
+    if typ == "string":
+        return Field(name, "string" if scalar else "strseq", typ, fixed=fixed)
+    raise LayoutError(f"{name}: type {typ!r} has no fixed layout")
+
+
+def _columns(fields: tuple[Field, ...], slots: tuple[Slot, ...], prefix: str, endian: str) -> list[Column]:
+    """The numeric columns of placed ``fields`` (strings are not decoded)."""
+    out: list[Column] = []
+    for f, slot in zip(fields, slots, strict=True):
+        if f.kind in ("prim", "seq"):
+            code = _NUMPY[f.code]
+            dtype = code if f.size == 1 else endian + code
+            assert slot.offset is not None  # primitives always have a place
+            out.append(Column(prefix + f.path, slot.offset, dtype, () if f.kind == "prim" else (slot.count,)))
+        elif f.kind == "msgseq":
+            for i, item in enumerate(slot.items):
+                out += _columns(f.element, item, f"{prefix}{f.path}[{i}].", endian)
+    return out
+
+
+def _prefixes(fields: tuple[Field, ...], slots: tuple[Slot, ...]) -> list[int]:
+    """Offsets of every length prefix of placed ``fields``, in field order."""
+    out: list[int] = []
+    for f, slot in zip(fields, slots, strict=True):
+        if slot.prefix is not None:
+            out.append(slot.prefix)
+        if f.kind == "strseq":
+            out += [s.prefix for s in slot.items]
+        elif f.kind == "msgseq":
+            for item in slot.items:
+                out += _prefixes(f.element, item)
+    return out
 
 
 def compile_layout(sample: bytes | memoryview, msgtype: str, typedefs: Mapping[str, Any]) -> CdrLayout:
     """Layout of the messages of ``msgtype`` that have the same lengths as ``sample``.
+
+    The fields are placed by the layout engine the hot-topic codec uses (:mod:`maglev_plant.cdr`).
 
     Parameters
     ----------
@@ -207,14 +198,17 @@ def compile_layout(sample: bytes | memoryview, msgtype: str, typedefs: Mapping[s
         Unsupported encapsulation or field type, or ``sample`` does not fit the type.
     """
     sample = bytes(sample)
-    if len(sample) < ENCAPSULATION_BYTES or sample[0] != 0 or sample[1] not in (0, 1):
-        raise LayoutError(f"sample: not a plain CDR buffer of {msgtype} (encapsulation {sample[:2].hex()})")
-    walker = _Walker(sample, typedefs)
-    walker.message(msgtype, "")
-    end = ENCAPSULATION_BYTES + walker.pos
+    fields = fields_of(msgtype, typedefs)
+    try:
+        endian = byte_order(sample, msgtype)
+        slots, end = place(fields, signature_of(fields, sample, msgtype))
+    except WireFormatError as exc:
+        raise LayoutError(f"sample: {exc}") from None
+    prefixes = _prefixes(fields, slots)
     # End slack: up to 3 bytes of padding to 4, plus 4 per sequence, because rmw_fastrtps'
     # serialize_message sizes its buffer by an estimate that aligns even empty 8-byte sequences.
-    slack = 3 + 4 * (len(walker.checks) - 1)  # every length prefix (strings too): generous, harmless
+    slack = 3 + 4 * len(prefixes)  # every length prefix (strings too): generous, harmless
     if not end <= len(sample) <= end + slack:
         raise LayoutError(f"sample: {len(sample)} bytes do not fit {msgtype} (layout needs {end})")
-    return CdrLayout(msgtype, len(sample), tuple(walker.columns), tuple(walker.checks), sample)
+    checks = [(0, sample[:ENCAPSULATION_BYTES]), *((o, sample[o : o + 4]) for o in prefixes)]
+    return CdrLayout(msgtype, len(sample), tuple(_columns(fields, slots, "", endian)), tuple(checks), sample)
