@@ -18,6 +18,7 @@ from maglev_experiments.analysis.transient import TransientOptions
 from maglev_experiments.bags.errors import BagError
 from maglev_experiments.bags.info import bag_info
 from maglev_experiments.bags.repair import repair_bag
+from maglev_experiments.cli.commands import help_of
 from maglev_experiments.cli.common import (
     CliError,
     ProgressLine,
@@ -187,7 +188,7 @@ def _run_repair(args: argparse.Namespace) -> int:
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     """Register ``bag info|analyze|repair`` (each sets ``handler``)."""
-    bag = subparsers.add_parser("bag", help="inspect, analyse and repair recorded bags (ROS-free)")
+    bag = subparsers.add_parser("bag", help=help_of("bag"))
     sub = bag.add_subparsers(dest="bag_command", metavar="SUBCOMMAND", required=True)
 
     info = sub.add_parser("info", help="topics, counts, experiment metadata, completeness")

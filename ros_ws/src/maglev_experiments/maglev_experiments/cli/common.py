@@ -19,8 +19,6 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import IO, Any, TypeVar
 
-import numpy as np
-
 __all__ = [
     "MAX_ROS_DOMAIN_ID", "MIN_ETA_FRACTION", "MIN_ETA_WALL_S", "CliError", "ProgressLine", "bag_directory",
     "check_law_settings", "check_ros_domain_id", "count", "emit", "input_file", "jsonable", "load_plant",
@@ -317,9 +315,14 @@ def jsonable(value: Any) -> Any:
         return {str(k): jsonable(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
         return [jsonable(v) for v in value]
+    if isinstance(value, complex):
+        return [value.real, value.imag]
+    np = sys.modules.get("numpy")  # a numpy value exists only once numpy is imported: not imported here
+    if np is None:
+        return value
     if isinstance(value, np.ndarray):
         return jsonable(value.tolist())
-    if isinstance(value, (complex, np.complexfloating)):
+    if isinstance(value, np.complexfloating):
         return [float(value.real), float(value.imag)]
     if isinstance(value, np.generic):
         return value.item()

@@ -11,6 +11,7 @@ from typing import Any
 
 import yaml
 
+from maglev_experiments.cli.commands import help_of
 from maglev_experiments.cli.common import CliError, check_ros_domain_id, emit, node_name, real
 
 
@@ -104,7 +105,7 @@ def _common(p: argparse.ArgumentParser, node_default: str | None) -> None:
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
-    c = subparsers.add_parser("controller", help="switch or query the law of a running controller node",
+    c = subparsers.add_parser("controller", help=help_of("controller"),
                               description="Switch the running controller's law through its 'controller' "
                               "parameter (what 'ros2 param set /maglev_controller controller NAME' does).")
     csub = c.add_subparsers(dest="action", metavar="ACTION", required=True)
@@ -116,7 +117,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     _common(g, "/maglev_controller")
     g.set_defaults(handler=_handle_controller_get)
 
-    p = subparsers.add_parser("param", help="set, get or list parameters of any running node (like ros2 param)")
+    p = subparsers.add_parser("param", help=help_of("param"))
     psub = p.add_subparsers(dest="action", metavar="ACTION", required=True)
     ps = psub.add_parser("set", help="set one parameter (value parsed as YAML, like ros2 param set)")
     _common(ps, None)

@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from maglev_experiments.analysis.transient import TransientOptions, transient_metrics
+from maglev_experiments.cli.commands import help_of
 from maglev_experiments.cli.common import (
     MAX_ROS_DOMAIN_ID,
     CliError,
@@ -250,7 +251,7 @@ def _handle(args: argparse.Namespace) -> int:
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "demo",
-        help="Inoue's main experiment: f0 = 0.98 N sweep down and up, recorded and analysed",
+        help=help_of("demo"),
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description=__doc__,
     )

@@ -19,6 +19,7 @@ from maglev_experiments.analysis.bag_analysis import AnalyzeOptions
 from maglev_experiments.analysis.errors import AnalysisError
 from maglev_experiments.analysis.response import SweepOptions
 from maglev_experiments.cli.bag import analyze_command, analyze_text
+from maglev_experiments.cli.commands import help_of
 from maglev_experiments.cli.common import (
     CliError,
     ProgressLine,
@@ -305,7 +306,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     """Register ``experiment``."""
     p = subparsers.add_parser(
         "experiment",
-        help="run a protocol on the rig, record every topic into a bag, analyse it",
+        help=help_of("experiment"),
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Brings up plant, controller, experiment and recorder in this process (lock-step), "
         "unless a plant node already runs on this ROS_DOMAIN_ID: then only the experiment and recorder "

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from maglev_control import check_nominal_stability, get_law
+from maglev_experiments.cli.commands import help_of
 from maglev_experiments.cli.common import (
     CliError,
     check_law_settings,
@@ -89,7 +90,7 @@ def _handle(args: argparse.Namespace) -> int:
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
-        "linearize", help="linearise a plant model at its equilibrium (and close the loop with a law)",
+        "linearize", help=help_of("linearize"),
         description="Prints A, B, C, D (SI: states gap m, velocity m/s, current A; input A or V) and the "
         "open-loop poles; with --controller also the closed-loop poles of the law's continuous form and "
         "of its sampled form at --rate.")

@@ -23,21 +23,9 @@ from collections.abc import Sequence
 from typing import NoReturn
 
 from maglev_experiments import __version__
+from maglev_experiments.cli.commands import COMMANDS
 from maglev_experiments.cli.common import CliError, one_line
 from maglev_plant import process
-
-# Command-group modules; each exposes add_parser(subparsers) and sets a ``handler`` default.
-COMMAND_MODULES = (
-    "maglev_experiments.cli.up",
-    "maglev_experiments.cli.controller",
-    "maglev_experiments.cli.linearize",
-    "maglev_experiments.cli.experiment",
-    "maglev_experiments.cli.bag",
-    "maglev_experiments.cli.orbits",
-    "maglev_experiments.cli.mu",
-    "maglev_experiments.cli.repro",
-    "maglev_experiments.cli.trials",
-)
 
 #: Bad input, reported as one line with exit status 2: these builtins, and the packages' error bases
 #: as ``(module, class)`` (a class whose module was never imported cannot have been raised, so they
@@ -73,7 +61,9 @@ class ArgumentParser(argparse.ArgumentParser):
         raise UsageError(self.prog, message)
 
 
-def build_parser() -> ArgumentParser:
+def build_parser(command: str | None = None) -> ArgumentParser:
+    """The ``maglev`` parser: every command complete (``command`` None), or only ``command`` complete
+    and the others listed by name and help (what ``_main`` builds: nothing else is imported)."""
     parser = ArgumentParser(
         prog="maglev",
         description="ROS 2 toolkit for magnetic levitation rigs: bring up plant and controller, switch laws, "
@@ -82,16 +72,21 @@ def build_parser() -> ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"maglev {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name in COMMAND_MODULES:
-        try:
-            module = importlib.import_module(name)
-        except ModuleNotFoundError as exc:
-            if exc.name != name:  # a real missing dependency, not an absent command group
-                raise
-            continue
-        module.add_parser(subparsers)
+    chosen = list(dict.fromkeys(e.module for e in COMMANDS.values())) if command is None else (
+        [COMMANDS[command].module] if command in COMMANDS else [])
+    for module in chosen:
+        importlib.import_module(module).add_parser(subparsers)
+    for name, entry in COMMANDS.items():
+        if name not in subparsers.choices:  # listed with its help; its module is not imported
+            subparsers.add_parser(name, help=entry.help)
     _name_commands(parser, [])
     return parser
+
+
+def command_of(argv: Sequence[str]) -> str | None:
+    """The command ``argv`` names (its first word that is not an option: the top level has no option
+    that takes a value), or None."""
+    return next((arg for arg in argv if not arg.startswith("-")), None)
 
 
 def _name_commands(parser: argparse.ArgumentParser, path: list[str]) -> None:
@@ -171,9 +166,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _main(argv: list[str]) -> int:
     as_json = wants_json(argv)
-    command = argv[0] if argv and not argv[0].startswith("-") else ""
+    command = command_of(argv) or ""
     try:
-        parser = build_parser()
+        parser = build_parser(command)
         try:
             args = parser.parse_args(argv)
         except UsageError as exc:

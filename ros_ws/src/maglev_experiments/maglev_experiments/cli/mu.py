@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from maglev_experiments.cli.commands import help_of
 from maglev_experiments.cli.common import CliError, count, emit, input_file, output_directory, output_file
 
 
@@ -196,7 +197,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     """Register ``mu`` and its sub-commands; each sets a ``handler(args) -> int`` default."""
     p = subparsers.add_parser(
         "mu",
-        help="structured singular value analysis and mu-synthesis",
+        help=help_of("mu"),
         description=__doc__.split("\n\n")[1] if __doc__ else None,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from maglev_experiments.cli import common
+from maglev_experiments.cli.commands import help_of
 from maglev_experiments.cli.common import (
     CliError,
     check_law_settings,
@@ -208,7 +209,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     """Register ``maglev orbits response-curve | diagram | stability-limit``."""
     top = subparsers.add_parser(
         "orbits",
-        help="periodic orbits of the forced loop (shooting, continuation)",
+        help=help_of("orbits"),
         description="Periodic orbits of the closed loop forced by f0 cos(wt) on the body.",
     )
     sub = top.add_subparsers(dest="orbits_command", metavar="SUBCOMMAND")

@@ -8,6 +8,7 @@ import inspect
 from pathlib import Path
 from typing import Any
 
+from maglev_experiments.cli.commands import help_of
 from maglev_experiments.cli.common import CliError, count, emit, output_directory
 from maglev_experiments.cli.trials import scheduler_name
 from maglev_experiments.repro import PAPERS
@@ -50,7 +51,7 @@ def _handle(args: argparse.Namespace) -> int:
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser("repro", help="reproduce a source paper's results (report + figures)",
+    p = subparsers.add_parser("repro", help=help_of("repro"),
                               description="Recomputes the figures and numbers of one of the three source papers "
                               "with this toolkit and writes a Markdown report with PNG figures that puts the "
                               "paper's numbers next to ours.")

@@ -7,6 +7,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from maglev_experiments.cli.commands import help_of
 from maglev_experiments.cli.common import (
     CliError,
     check_law_settings,
@@ -146,7 +147,7 @@ def _run(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser("trials", help="Monte-Carlo impulse trials (success rate, settling time)",
+    p = subparsers.add_parser("trials", help=help_of("trials"),
                               description="Randomised impulse trials of a closed loop (Hasegawa et al. 2006, "
                               "sec. 6.3): success = no contact or drop and every gap settled into the band.")
     sub = p.add_subparsers(dest="trials_command", metavar="SUBCOMMAND", required=True)

@@ -1,4 +1,4 @@
-"""``maglev up`` (plant + controller) and ``maglev demo``."""
+"""``maglev up``: plant + controller, in one process or as the installed executables."""
 
 from __future__ import annotations
 
@@ -14,6 +14,7 @@ from typing import Any, TypedDict
 import numpy as np
 from ament_index_python.packages import get_package_prefix
 
+from maglev_experiments.cli.commands import help_of
 from maglev_experiments.cli.common import (
     CliError,
     ProgressLine,
@@ -243,7 +244,7 @@ def add_graph_arguments(p: argparse.ArgumentParser, *, duration_default: float) 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
-        "up", help="bring up plant + controller (one process, or --processes separate)",
+        "up", help=help_of("up"),
         description="Brings up the plant and controller nodes and runs them for --duration s of plant time. "
         "While it runs, 'maglev controller set NAME' from another shell switches the law. Refuses (exit 3) "
         "to start beside a live plant on the domain. With --mode realtime the JSON ends with the realtime "
@@ -252,6 +253,3 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--processes", choices=("one", "separate"), default="one",
                    help="one process (EventsExecutor) or the installed plant/controller executables")
     p.set_defaults(handler=_handle_up)
-    from maglev_experiments.cli import demo
-
-    demo.add_parser(subparsers)
