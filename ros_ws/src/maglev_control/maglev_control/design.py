@@ -10,9 +10,8 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
-import control
 import numpy as np
 
 from maglev_control.controller import FloatArray, LinearController
@@ -26,6 +25,9 @@ from maglev_control.errors import (
 from maglev_control.plant_info import zoh
 from maglev_control.registry import get_law
 from maglev_plant.linear import LinearModel
+
+if TYPE_CHECKING:
+    import control
 
 Form = Literal["continuous", "discrete"]
 
@@ -72,6 +74,22 @@ def _check_fits(plant: LinearModel, controller: LinearController) -> None:
         )
 
 
+def _forms(plant: LinearModel, controller: LinearController, form: str) -> tuple[tuple[FloatArray, ...], float]:
+    """``(A, B, C, D)`` of the nominal loop in ``form`` and its ``dt`` (0: continuous)."""
+    _check_fits(plant, controller)
+    if form == "continuous":
+        A, B, E = plant.A, plant.B, plant.E
+        mats = controller.continuous_matrices()
+        dt: float = 0  # python-control's continuous time
+    elif form == "discrete":
+        A, B, E = zoh(plant, controller.dt_s)
+        mats = controller.discrete_matrices()
+        dt = controller.dt_s
+    else:
+        raise ValueError(f"form must be 'continuous' or 'discrete', not {form!r}")
+    return _loop_matrices(A, B, E, plant.C, plant.D, *mats), dt
+
+
 def closed_loop(
     plant: LinearModel, controller: LinearController, form: Form = "continuous"
 ) -> control.StateSpace:
@@ -81,23 +99,14 @@ def closed_loop(
     Outputs: the measured outputs' deviations (m, A), then the command deviations (A or V).
     ``form="discrete"`` gives a discrete system with ``dt = controller.dt_s``.
     """
-    _check_fits(plant, controller)
-    if form == "continuous":
-        A, B, E = plant.A, plant.B, plant.E
-        mats = controller.continuous_matrices()
-        dt: float | bool = 0
-    elif form == "discrete":
-        A, B, E = zoh(plant, controller.dt_s)
-        mats = controller.discrete_matrices()
-        dt = controller.dt_s
-    else:
-        raise ValueError(f"form must be 'continuous' or 'discrete', not {form!r}")
-    a, b, c, d = _loop_matrices(A, B, E, plant.C, plant.D, *mats)
+    import control  # here, not at module level: python-control costs 1.5 s of imports (scipy.signal, pyplot)
+
+    (a, b, c, d), dt = _forms(plant, controller, form)
     cmd = [f"d_{name}" for name in plant.input_names]
     return control.ss(
         a, b, c, d, dt,
-        states=list(plant.state_names) + [f"xc{i}" for i in range(mats[0].shape[0])],
-        inputs=list(plant.disturbance_names or [f"w{i}" for i in range(E.shape[1])])
+        states=list(plant.state_names) + [f"xc{i}" for i in range(a.shape[0] - plant.n_states)],
+        inputs=list(plant.disturbance_names or [f"w{i}" for i in range(plant.E.shape[1])])
         + [f"{c_}_dist" for c_ in cmd],
         outputs=[f"d_{name}" for name in plant.output_names] + cmd,
     )
@@ -116,9 +125,8 @@ class StabilityReport:
 
 def check_nominal_stability(plant: LinearModel, controller: LinearController) -> StabilityReport:
     """Poles of the continuous and the discrete nominal loop and whether each is stable."""
-    _check_fits(plant, controller)
-    pc = np.linalg.eigvals(closed_loop(plant, controller, "continuous").A)
-    pd = np.linalg.eigvals(closed_loop(plant, controller, "discrete").A)
+    pc = np.linalg.eigvals(_forms(plant, controller, "continuous")[0][0])
+    pd = np.linalg.eigvals(_forms(plant, controller, "discrete")[0][0])
     re = float(pc.real.max()) if pc.size else -np.inf
     rad = float(np.abs(pd).max()) if pd.size else 0.0
     stable_c, stable_d = bool(re < 0.0), bool(rad < 1.0)

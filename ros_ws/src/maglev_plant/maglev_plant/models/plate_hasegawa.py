@@ -21,7 +21,6 @@ from typing import ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.optimize import root
 
 from maglev_plant.errors import ModelArgumentError, ParameterError
 from maglev_plant.linear import LinearModel
@@ -273,6 +272,8 @@ class PlateHasegawa(PlantModel):
             a = pk.jac(0.0, state(z), volts, 0.0, self._flat)[0]
             top = np.hstack([a[n:2 * n, :n], a[n:2 * n, 2 * n:]])
             return np.vstack([top, np.hstack([self.sensor_shapes, np.zeros((pk.N_PAIRS, pk.N_PAIRS))])])
+
+        from scipy.optimize import root  # here: 0.8 s of imports that only a plate's equilibrium needs
 
         sol = root(residual, np.concatenate([xi0, i0]), jac=jacobian, method="hybr", options={"xtol": 1e-14})
         x_eq = state(sol.x)

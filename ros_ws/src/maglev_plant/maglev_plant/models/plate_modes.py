@@ -33,7 +33,6 @@ from functools import lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import brentq
 
 from maglev_plant.errors import ModelArgumentError
 
@@ -56,6 +55,8 @@ def free_free_wavenumber(n: int) -> float:
 
     def residual(b: float) -> float:  # cos b - 1/cosh b: same roots, no overflow
         return float(np.cos(b) - 1.0 / np.cosh(b))
+
+    from scipy.optimize import brentq  # here: 0.8 s of imports that only a plate's modes need
 
     return float(brentq(residual, centre - 0.5, centre + 0.5, xtol=1e-15, rtol=1e-15))
 
