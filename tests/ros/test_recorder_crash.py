@@ -7,6 +7,7 @@ import os
 import signal
 import subprocess
 import sys
+import time
 
 import numpy as np
 import rclpy
@@ -55,11 +56,13 @@ def test_sigkill_then_repair_gives_a_readable_bag(tmp_path, ros_context) -> None
         def kill_midway(t_s: float, total_s: float) -> None:
             # Once chunks and a tally of them are durable and the run is under way: SIGKILL, no chance to
             # clean up. (The tally follows its chunk; a kill between the two would leave no tally to check.)
-            if not killed_at and t_s > 1.5 and mcap.stat().st_size > 400_000 and (
-                b"maglev.accounting" in mcap.read_bytes()
-            ):
+            if killed_at or t_s <= 1.5:
+                return
+            if mcap.exists() and mcap.stat().st_size > 400_000 and b"maglev.accounting" in mcap.read_bytes():
                 os.kill(recorder.pid, signal.SIGKILL)
                 killed_at.append(t_s)
+            else:  # hold the lock-step graph back (this runs between its callbacks) until the recorder,
+                time.sleep(0.02)  # another process, has caught up: the kill waits on that, not on luck
 
         protocol = HarmonicProtocol(freq_hz=12.0, n_periods=48)
         run = run_graph(
