@@ -48,8 +48,8 @@ def sampled_kernels(rhs: Callable, jac: Callable, dims: Dims) -> FlowKernels:
 def _build(plant_rhs: Callable, plant_jac: Callable, dims: Dims) -> FlowKernels:
     n_p, m, q, nd, n_pp = dims
     o_ctrl = n_pp + q * n_p
-    o_by, o_bu, o_cd, o_dd, o_yr, *_, o_end = (o_ctrl + o for o in block_offsets(nd, q, m))
-    o_nsub = o_end
+    # the discrete form packed by pack_controller; the substep count follows it (o_nsub)
+    o_by, o_bu, o_cd, o_dd, o_yr, *_, o_nsub = (o_ctrl + o for o in block_offsets(nd, q, m))
     n = n_p + nd
     law = loop_law(dims)
 
