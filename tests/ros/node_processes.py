@@ -87,6 +87,7 @@ def rig_whose_controller_was_killed(procs: Processes, probe: Probe, *plant_param
     ctrl = procs.start("controller", *LOCKSTEP_RIG)
     plant = procs.start("plant", *LOCKSTEP_RIG, *plant_params)
     assert probe.wait_for(lambda: len(probe.statuses) >= 50, START_TIMEOUT_S), "the lock-step loop did not run"
+    assert probe.wait_for(probe.hears_plant_events, START_TIMEOUT_S), "the probe never matched the plant's events"
     ctrl.kill()
     ctrl.wait()
     return plant
@@ -136,7 +137,7 @@ class Probe:
         self.statuses: list[ControllerStatus] = []
         self.diagnostics: list[DiagnosticArray] = []
         subscription(self.node, GAP, self._on_gap, raw=True)
-        subscription(self.node, PLANT_EVENTS, self.events.append)
+        self._event_sub = subscription(self.node, PLANT_EVENTS, self.events.append)
         subscription(self.node, CONTROLLER_STATUS, self.statuses.append)
         subscription(self.node, DIAGNOSTICS, self.diagnostics.append)
         self.executor = make_executor(ros_context)
@@ -147,6 +148,13 @@ class Probe:
 
     def wait_for(self, done: Callable[[], bool], timeout_s: float = EVENT_TIMEOUT_S) -> bool:
         return spin_until(self.executor, done, timeout_s=timeout_s)
+
+    def hears_plant_events(self) -> bool:
+        """The plant's plant_events writer is matched to this probe. Wait on it before provoking an event
+        that ends the plant: a probe that discovers the plant only after it exited never gets the
+        event (transient-local history lives in the writer), and hearing the controller's statuses
+        does not mean this probe has matched the plant yet (seen once on a loaded machine)."""
+        return self._event_sub.get_publisher_count() >= 1
 
     def wait_for_event(self, kind: int, timeout_s: float = EVENT_TIMEOUT_S) -> PlantEvent | None:
         self.wait_for(lambda: any(e.kind == kind for e in self.events), timeout_s)

@@ -112,6 +112,7 @@ def test_experiment_node_killed_plant_times_out_waiting_for_force(procs, probe, 
     plant = procs.start("plant", *RIG, "peer_timeout_s:=3.0", "duration_s:=600.0")
     assert probe.wait_for(lambda: len(probe.statuses) >= 50, START_TIMEOUT_S)
     _send_goal(client, probe.executor, {"freq_hz": 12.0, "amplitude_n": 0.1, "n_periods": 10000}, procs, experiment)
+    assert probe.wait_for(probe.hears_plant_events, START_TIMEOUT_S), "the probe never matched the plant's events"
     experiment.kill()  # mid-run: the plant waits for its force
     experiment.wait()
     event = probe.wait_for_event(PlantEvent.PEER_TIMEOUT)
