@@ -61,8 +61,8 @@ def test_sigkill_then_repair_gives_a_readable_bag(tmp_path, ros_context) -> None
             if mcap.exists() and mcap.stat().st_size > 400_000 and b"maglev.accounting" in mcap.read_bytes():
                 os.kill(recorder.pid, signal.SIGKILL)
                 killed_at.append(t_s)
-            else:  # hold the lock-step graph back (this runs between its callbacks) until the recorder,
-                time.sleep(0.02)  # another process, has caught up: the kill waits on that, not on luck
+            else:  # hold the lock-step graph back (this runs in the plant's callback, once a sample) until
+                time.sleep(0.02)  # the recorder, another process, has caught up: the kill waits on that, not on luck
 
         protocol = HarmonicProtocol(freq_hz=12.0, n_periods=48)
         run = run_graph(

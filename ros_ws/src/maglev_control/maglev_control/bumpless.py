@@ -32,6 +32,7 @@ import numpy as np
 
 from maglev_control.controller import FloatArray, LinearController
 from maglev_control.errors import MeasurementError
+from maglev_plant.finite import all_finite
 
 SwitchMode = Literal["state_kept", "estimate_carried", "command_matched", "zero"]
 
@@ -54,7 +55,7 @@ def checked_vector(value: object, name: str, length: int) -> FloatArray:
     arr = np.array(value, dtype=np.float64, copy=True).reshape(-1)
     if arr.shape != (length,):
         raise MeasurementError(f"{name} has length {arr.shape[0]}, expected {length}")
-    if not np.isfinite(arr).all():  # the method, not np.all: this runs every sample
+    if not all_finite(arr.tolist()):  # this runs every sample: a loop over floats beats numpy's reduction
         raise MeasurementError(f"{name} has non-finite entries: {arr}")
     return arr
 

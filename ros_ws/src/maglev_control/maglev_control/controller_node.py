@@ -24,6 +24,7 @@ from __future__ import annotations
 import sys
 import time
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -37,6 +38,7 @@ from maglev_control.controller import LinearController, unclipped
 from maglev_control.errors import MaglevControlError
 from maglev_control.settings import SettingSpec
 from maglev_plant.errors import MaglevPlantError
+from maglev_plant.finite import all_finite
 from maglev_plant.graph_contract import (
     COIL_COMMAND,
     COIL_CURRENT,
@@ -67,6 +69,11 @@ class _Candidate:
     law: str
     setpoint_gap_m: float
     controller: LinearController
+
+    @cached_property
+    def y_ref(self) -> tuple[float, ...]:
+        """The law's measurement reference, gaps (m) first then currents (A), as Python floats."""
+        return tuple(self.controller.y_ref.tolist())
 
 
 def _descriptor(spec: SettingSpec) -> ParameterDescriptor:
@@ -302,10 +309,11 @@ class ControllerNode(Node):
             self.runtime_law = self.active.law
             self._last_command, self._last_out = None, None
         self._last_sequence_s = time.monotonic()
-        y = np.array(gap.gap_m + cur.current_a)
-        if not np.isfinite(y).all():
+        measured = gap.gap_m + cur.current_a
+        if not all_finite(measured):
             self.get_logger().error(f"sample {k}: non-finite measurement ignored")
             return
+        y = np.array(measured)
         if self._switch_at_next_sample is not None:
             cand, self._switch_at_next_sample = self._switch_at_next_sample, None
             self._switch(cand, y, k)
@@ -313,9 +321,8 @@ class ControllerNode(Node):
         self._last_command = command
         command_list = command.tolist()
         out = COIL_COMMAND.wire.encode_values((gap.header, k, self.command_mode, command_list))
-        n = len(gap.gap_m)
         error = "" if all(gap.in_range) else "gap outside the sensor range"
-        gap_error = (self.active.controller.y_ref[:n] - y[:n]).tolist()
+        gap_error = [ref - v for ref, v in zip(self.active.y_ref, gap.gap_m, strict=False)]  # (stops at the gaps)
         status = CONTROLLER_STATUS.wire.encode_values(
             (gap.header, k, self.runtime_law, saturated.tolist(), command_list, gap_error, error))
         self._last_index, self._last_out = k, out

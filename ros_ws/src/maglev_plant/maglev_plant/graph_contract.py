@@ -128,10 +128,16 @@ class Unpublished:
         self._logger = node.get_logger()
         self.count = 0
 
-    def publish(self, pub: Any, msg: Any) -> bool:
-        """``pub.publish(msg)``; False (counted, logged) if DDS refused it."""
+    def publish(self, pub: Any, data: bytes) -> bool:
+        """Publish the serialized message ``data`` on ``pub``; False (counted, logged) if DDS refused it.
+
+        Straight to rclpy's C++ publisher (``pub.handle``): ``Publisher.publish`` spends about 2 us of
+        Python per message on a context manager and two type checks, a third of what the write costs
+        with no subscriber. The handle's guard only matters when another thread could destroy the
+        publisher meanwhile; our nodes publish and destroy on the executor's one thread.
+        """
         try:
-            pub.publish(msg)
+            pub.handle.publish_raw(data)
             return True
         except _rclpy.RCLError as exc:
             self.count += 1

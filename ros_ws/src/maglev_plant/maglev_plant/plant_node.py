@@ -26,6 +26,7 @@ import json
 import math
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, TypeVar
 
@@ -36,8 +37,10 @@ from maglev_interfaces.msg import CoilCommand, PlantEvent
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.duration import Duration
 from rclpy.node import Node
+from rclpy.task import Future
 
 from maglev_plant.errors import MaglevPlantError
+from maglev_plant.finite import all_finite
 from maglev_plant.graph_contract import (
     CLOCK,
     COIL_COMMAND,
@@ -76,6 +79,8 @@ RESEND_PERIOD_S = 0.25
 FLUSH_ON_EXIT_S = 0.3
 #: /diagnostics is published this often, s (the ROS convention is about 1 Hz).
 DIAGNOSTICS_PERIOD_S = 1.0
+_NO_EVENT = PlantEventKind.NONE  # (an enum member looked up on its class costs a Python call)
+
 #: A realtime timer fires at the sample rate up to this rate; above it, it fires at this rate and
 #: computes every due sample per callback (a 20 kHz timer would cost more than the samples).
 MAX_TIMER_RATE_HZ = 2000.0
@@ -131,7 +136,12 @@ class PlantNode(Node):
         self._held_command = self.sim.command_eq.copy()
         self._force = _HeldForce()
         self._pending_command: tuple[float, ...] | None = None
-        self.finished = False
+        #: Done once the plant stopped advancing (duration reached, a fault): what a spin loop waits on
+        #: (``ros_spin.spin_until(wake=...)``) to stay in C++ while the run lasts.
+        self.finished_future: Future[bool] = Future()
+        #: Called with the sample index after each sample went out (the in-process graph applies its
+        #: scheduled law switches and reports progress there); None: nothing.
+        self.on_sample: Callable[[int], None] | None = None
         self.faulted = False
         self.exit_status = 0  # EXIT_FAULT once the plant stopped because of a fault
         self.fault_detail = ""  # why, then
@@ -167,6 +177,18 @@ class PlantNode(Node):
             f"{model.gaps_m(model.equilibrium()[0])[0] * 1e3:.3f} mm"
         )
 
+    @property
+    def finished(self) -> bool:
+        """The plant has stopped advancing (its duration is reached, or a fault ended the run)."""
+        return self.finished_future.done()
+
+    @finished.setter
+    def finished(self, value: bool) -> None:
+        if not value:
+            raise ValueError("a finished plant does not start again")
+        if not self.finished_future.done():
+            self.finished_future.set_result(True)
+
     # -- parameters ----------------------------------------------------------------
     def _declare(self, name: str, default: _Value, description: str, read_only: bool = False) -> _Value:
         # (typed as its default: the parameter is declared with the default's type)
@@ -195,7 +217,7 @@ class PlantNode(Node):
             self._event(PlantEvent.REJECTED_INPUT, -1, f"coil_command with mode {msg.mode} and {len(msg.value)} "
                         f"values; this plant takes mode {self.command_mode} with {self.sim.n_commands}")
             return
-        if not all(math.isfinite(v) for v in msg.value):
+        if not all_finite(msg.value):
             self._event(PlantEvent.REJECTED_INPUT, -1, "coil_command with a non-finite value ignored")
             return
         if self.mode == "realtime":
@@ -211,7 +233,7 @@ class PlantNode(Node):
         except WireFormatError as exc:
             self._event(PlantEvent.REJECTED_INPUT, -1, f"undecodable force: {exc}")
             return
-        if not (math.isfinite(msg.force_n) and all(math.isfinite(v) for v in msg.actuator_offset)):
+        if not (math.isfinite(msg.force_n) and all_finite(msg.actuator_offset)):
             self._event(PlantEvent.REJECTED_INPUT, -1, "force message with a non-finite value ignored")
             return
         self._force = _HeldForce(msg.sample_index, msg.force_n, msg.actuator_offset)
@@ -290,16 +312,18 @@ class PlantNode(Node):
     def _advance(self) -> None:
         offset = self._force.actuator_offset or None
         result = self.sim.advance(self._held_command, self._force.force_n, offset)
-        if result.event != PlantEventKind.NONE:
+        if result.event is not _NO_EVENT:
             kind = EVENT_MSG_KIND[result.event]
             self.faulted = self.faulted or kind in (PlantEvent.CONTACT, PlantEvent.DROP)
             self._event(kind, -1, result.detail)
-        if result.saturated.any():
-            channel = int(np.argmax(result.saturated))
-            self._event(PlantEvent.SATURATION, channel, "command clipped to the actuator limits")
+        saturated = result.saturated.tolist()  # (a list's `in` beats numpy's any() on a few entries)
+        if True in saturated:
+            self._event(PlantEvent.SATURATION, saturated.index(True), "command clipped to the actuator limits")
         if self.duration_s > 0.0 and self.sim.index * self.sim.dt_s >= self.duration_s - 0.5 * self.sim.dt_s:
             self.finished = True
         self._publish(self.sim.sample())
+        if self.on_sample is not None:
+            self.on_sample(self.sim.index)
 
     # -- outputs -------------------------------------------------------------------
     def _publish(self, s: Sample) -> None:

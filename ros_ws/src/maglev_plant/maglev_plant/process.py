@@ -92,6 +92,11 @@ class StopRequest:
         """Call ``callback`` (from the signal handler: keep it tiny, e.g. wake an executor)."""
         self._listeners.append(callback)
 
+    def remove_on_stop(self, callback: Callable[[], None]) -> None:
+        """Undo :meth:`on_stop` (nothing if ``callback`` is not registered)."""
+        if callback in self._listeners:
+            self._listeners.remove(callback)
+
     # -- the handler ---------------------------------------------------------------------------
     def handle(self, signum: int, _frame: FrameType | None = None) -> None:
         if self.signum is not None:  # a second signal: the user means it

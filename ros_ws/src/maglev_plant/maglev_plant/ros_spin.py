@@ -18,6 +18,7 @@ from rclpy.context import Context
 from rclpy.executors import Executor, ExternalShutdownException
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
 
 from maglev_plant import process
 
@@ -41,25 +42,59 @@ def spin_until(
     timeout_s: float | None = None,
     on_idle: Callable[[], None] | None = None,
     until_stop: bool = True,
+    wake: Future | None = None,
 ) -> bool:
     """Spin until ``done()`` is true; False if ``timeout_s`` (wall clock) ran out first.
 
     Also returns (False, unless ``done()``) once the process was asked to stop, so no loop of
     ours outlives a SIGINT / SIGTERM; ``until_stop=False`` is for the short, bounded loops of a
     clean stop itself (cancel a goal, drain a recorder), which the stop watchdog bounds.
+
+    ``wake``: a future that is done once ``done()`` may have turned true (the plant's
+    ``finished_future``, or a future nothing completes). With it, and no ``on_idle``, the executor
+    runs every event in C++ (``spin_until_future_complete``; the per-event Python round trip of
+    ``spin_once`` costs about a fifth of a lock-step sample) and comes back to Python when ``wake``
+    is done, when a stop is requested (the signal handler completes the future the C++ loop waits
+    on) or when no event came for :data:`SPIN_SLICE_S` -- not after a slice of busy spinning: the
+    C++ loop looks at its timeout only while it waits. So ``done()`` and the deadline are looked at
+    then; give ``wake`` only where they cannot turn true unseen. Without it, one ``spin_once`` an event.
     """
     deadline = None if timeout_s is None else time.monotonic() + timeout_s
     context = executor.context
     stop = process.current() if until_stop else None
-    while context.ok() and not done():
-        if stop is not None and stop.requested:
-            return done()
-        if deadline is not None and time.monotonic() > deadline:
-            return False
-        executor.spin_once(timeout_sec=SPIN_SLICE_S)
-        if on_idle is not None:
-            on_idle()
-    return done()
+    woken = _woken_by(wake, stop) if wake is not None and on_idle is None else None
+    try:
+        while context.ok() and not done():
+            if stop is not None and stop.requested:
+                return done()
+            if deadline is not None and time.monotonic() > deadline:
+                return False
+            if woken is not None and not woken.done():
+                executor.spin_until_future_complete(woken, timeout_sec=SPIN_SLICE_S)
+            else:
+                executor.spin_once(timeout_sec=SPIN_SLICE_S)
+            if on_idle is not None:
+                on_idle()
+        return done()
+    finally:
+        if woken is not None and stop is not None:
+            stop.remove_on_stop(woken.wake)
+
+
+class _Woken(Future):
+    """Done once ``wake`` is done or a stop was requested: what the C++ spin loop waits on."""
+
+    def wake(self, _done: object = None) -> None:
+        if not self.done():
+            self.set_result(True)
+
+
+def _woken_by(wake: Future, stop: process.StopRequest | None) -> _Woken:
+    woken = _Woken()
+    wake.add_done_callback(woken.wake)
+    if stop is not None:
+        stop.on_stop(woken.wake)
+    return woken
 
 
 def close_graph(executor: Executor | None, nodes: Sequence[Node], *, timeout_s: float = 0.5,
@@ -151,8 +186,12 @@ def run_node_process(
             executor = make_executor()
             for node in nodes:
                 executor.add_node(node)
+            # Every event in C++ until a node's finished future (the plant's) is done, or a slice ends
+            # and the stop flag and done() are looked at (a node without one: a future never done).
+            wake = next((f for f in (getattr(n, "finished_future", None) for n in nodes) if isinstance(f, Future)),
+                        Future())
             try:
-                spin_until(executor, lambda: stop.requested or done())
+                spin_until(executor, lambda: stop.requested or done(), wake=wake)
             except (KeyboardInterrupt, ExternalShutdownException):
                 pass
             stop.arm_watchdog()  # a stop of our own (done) is bounded too

@@ -21,10 +21,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from maglev_plant.errors import ModelDimensionError, ParameterError
+from maglev_plant.finite import all_finite
 from maglev_plant.models import PlantModel
 from maglev_plant.models.base import PlantEvent as PlantEventKind
 
 FloatArray = NDArray[np.float64]
+_NO_EVENT = PlantEventKind.NONE  # (an enum member looked up on its class costs a Python call)
 
 
 @dataclass(frozen=True)
@@ -108,22 +110,25 @@ class PlantSimulator:
         publisher sends can put a NaN into the plant.
         """
         command = np.asarray(command, dtype=float).reshape(-1)
-        if command.shape != (self.n_commands,):
+        if command.shape != self._zero_offset.shape:
             raise ModelDimensionError(f"command has {command.shape[0]} entries, the model takes {self.n_commands}")
         force_n = float(force_n)
-        if not (math.isfinite(force_n) and all(math.isfinite(v) for v in command)):
+        if not (math.isfinite(force_n) and all_finite(command.tolist())):
             raise ModelDimensionError("command and force_n must be finite")
         offset = self._zero_offset
         if actuator_offset is not None and np.size(actuator_offset):
             offset = np.asarray(actuator_offset, dtype=float).reshape(-1)
-            if offset.shape != command.shape or not all(math.isfinite(v) for v in offset):
+            if offset.shape != command.shape or not all_finite(offset.tolist()):
                 raise ModelDimensionError("actuator_offset must be finite with one entry per command")
         k = self._kernels
         applied, saturated = k.actuate(command, offset, k.params)
         x_before = self.x
         x_next, code = k.step(x_before, applied, force_n, self.dt_s, k.params)
-        event = PlantEventKind(code)
-        detail = self.model.describe_event(event, x_before, x_next) if code else ""
+        if code:
+            event = PlantEventKind(code)
+            detail = self.model.describe_event(event, x_before, x_next)
+        else:
+            event, detail = _NO_EVENT, ""
         self.x = x_next
         self.index += 1
         return AdvanceResult(applied, saturated, event, detail)

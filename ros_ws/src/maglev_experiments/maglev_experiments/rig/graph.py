@@ -185,16 +185,21 @@ def _run_graph(
         events: list[str] = []
         dt = plant.sim.dt_s
 
-        def between_callbacks() -> None:
-            while pending and plant.sim.index * dt >= pending[0].at_time_s:
+        def after_sample(index: int) -> None:
+            # In the plant's callback, right after sample `index` went out: a switch lands before the
+            # controller sees that sample, as a `ros2 param set` between the two callbacks would.
+            while pending and index * dt >= pending[0].at_time_s:
                 sw = pending.pop(0)
                 result = controller.set_parameters([Parameter("controller", value=sw.law)])[0]
-                applied.append((plant.sim.index, sw.law, result.successful, result.reason))
+                applied.append((index, sw.law, result.successful, result.reason))
             if on_progress is not None:
-                on_progress(plant.sim.index * dt, options.duration_s)
+                on_progress(index * dt, options.duration_s)
 
+        if pending or on_progress is not None:
+            plant.on_sample = after_sample
+            after_sample(plant.sim.index)  # a switch at t = 0 and the first progress line
         started = time.perf_counter()
-        spin_until(executor, lambda: plant.finished, timeout_s=None, on_idle=between_callbacks)
+        spin_until(executor, lambda: plant.finished, timeout_s=None, wake=plant.finished_future)
         # Drain the last messages so every published sample reaches the trace.
         end = time.perf_counter()
         spin_until(executor, lambda: trace is None or bool(trace.index and trace.index[-1] == plant.sim.index),
