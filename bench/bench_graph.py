@@ -1,7 +1,7 @@
 """Closed-loop lock-step throughput: ROS graph in one process, across two processes, ROS-free runner.
 
 Figures are steps (samples) per second of wall time; ratios are against real time at the
-sample rate and against the bare two-message rclpy loop measured in the same run.
+sample rate and against the bare two-message rclpy lock-step loop measured in the same run.
 Usage: python bench/bench_graph.py [--seconds S]
 """
 
@@ -14,12 +14,12 @@ import time
 import rclpy
 from rclpy.context import Context
 from rclpy.parameter import Parameter
-from std_msgs.msg import Float64
 
 from maglev_experiments.cli.up import executable
 from maglev_experiments.rig.graph import GraphOptions, run_graph
 from maglev_experiments.simulation.compiled import compile_loop
 from maglev_experiments.simulation.runner import design, run_loop
+from maglev_plant.graph_contract import DATA_QOS
 from maglev_plant.models import load_model
 from maglev_plant.plant_node import PlantNode
 from maglev_plant.ros_spin import make_executor, spin_until
@@ -27,29 +27,48 @@ from maglev_plant.ros_spin import make_executor, spin_until
 RATE_HZ = 1000.0
 
 
-def bare_ping_pong(seconds: float) -> float:
-    """Round trips/s of two Float64 topics between two nodes (the rclpy ceiling here)."""
+def bare_lockstep(seconds: float, *, in_cpp: bool) -> float:
+    """Steps/s of the bare rclpy lock-step loop: a "plant" node publishes a GapMeasurement (a message
+    object), a "controller" node answers each with a CoilCommand, whose arrival sends the next gap.
+
+    The ceiling the graph is measured against: the same two messages a sample, nothing else.
+    ``in_cpp``: spun as the graph spins (``spin_until`` with a wake future: every event in C++);
+    else one ``spin_once`` an event from Python.
+    """
+    from maglev_interfaces.msg import CoilCommand, GapMeasurement
+    from rclpy.task import Future
+
     ctx = Context()
     rclpy.init(context=ctx)
-    a = rclpy.create_node("ping", context=ctx)
-    b = rclpy.create_node("pong", context=ctx)
-    pub_a = a.create_publisher(Float64, "ping", 10)
-    pub_b = b.create_publisher(Float64, "pong", 10)
-    count = [0]
-    b.create_subscription(Float64, "ping", lambda m: pub_b.publish(m), 10)
+    plant = rclpy.create_node("bare_plant", context=ctx)
+    ctrl = rclpy.create_node("bare_controller", context=ctx)
+    pub_gap = plant.create_publisher(GapMeasurement, "bare_gap", DATA_QOS)
+    pub_cmd = ctrl.create_publisher(CoilCommand, "bare_command", DATA_QOS)
+    steps, finished = [0], Future[bool]()
+    t_end = [float("inf")]
 
-    def on_pong(m: Float64) -> None:
-        count[0] += 1
-        pub_a.publish(m)
+    def on_gap(msg: GapMeasurement) -> None:
+        pub_cmd.publish(CoilCommand(sample_index=msg.sample_index, value=[0.0]))
 
-    a.create_subscription(Float64, "pong", on_pong, 10)
+    def on_command(msg: CoilCommand) -> None:
+        steps[0] += 1
+        if time.perf_counter() >= t_end[0]:
+            finished.set_result(True)
+            return
+        pub_gap.publish(GapMeasurement(sample_index=msg.sample_index + 1, gap_m=[0.005], in_range=[True]))
+
+    ctrl.create_subscription(GapMeasurement, "bare_gap", on_gap, DATA_QOS)
+    plant.create_subscription(CoilCommand, "bare_command", on_command, DATA_QOS)
     ex = make_executor(ctx)
-    ex.add_node(a)
-    ex.add_node(b)
-    pub_a.publish(Float64(data=1.0))
+    ex.add_node(plant)
+    ex.add_node(ctrl)
+    spin_until(ex, lambda: pub_gap.get_subscription_count() > 0 and pub_cmd.get_subscription_count() > 0,
+               timeout_s=10)
     t0 = time.perf_counter()
-    spin_until(ex, lambda: time.perf_counter() - t0 > seconds)
-    rate = count[0] / (time.perf_counter() - t0)
+    t_end[0] = t0 + seconds
+    pub_gap.publish(GapMeasurement(sample_index=0, gap_m=[0.005], in_range=[True]))
+    spin_until(ex, finished.done, wake=finished if in_cpp else None)
+    rate = steps[0] / (time.perf_counter() - t0)
     ex.shutdown()
     ctx.try_shutdown()
     return rate
@@ -94,7 +113,7 @@ def cross_process(seconds: float) -> float:
         ex.add_node(plant)
         spin_until(ex, lambda: plant.sim.index >= int(0.5 * RATE_HZ), timeout_s=30)  # discovery and warm-up
         k0, t0 = plant.sim.index, time.perf_counter()
-        spin_until(ex, lambda: plant.finished, timeout_s=120)
+        spin_until(ex, lambda: plant.finished, wake=plant.finished_future)  # as the plant process spins
         rate = (plant.sim.index - k0) / (time.perf_counter() - t0)
         ex.shutdown()
         plant.destroy_node()
@@ -120,20 +139,34 @@ def ros_free(seconds: float) -> tuple[float, float]:
     return python_rate, compiled_rate
 
 
+def up_separate(seconds: float) -> float:
+    """Samples per wall second of ``maglev up --processes separate``, start-up included (what a user waits)."""
+    import json
+    import sys
+
+    out = subprocess.run([sys.executable, "-m", "maglev_experiments.cli.main", "up", "--processes", "separate",
+                          "--duration", f"{seconds:g}", "--rate", f"{RATE_HZ:g}", "--json"],
+                         capture_output=True, text=True, timeout=600, check=True).stdout
+    result = json.loads(out[out.index("{"):])
+    return float(result["samples"]) / float(result["wall_s"])
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--seconds", type=float, default=3.0, help="simulated seconds per graph measurement")
     args, _ = parser.parse_known_args()
-    ceiling = bare_ping_pong(2.0)
-    rows = [("bare rclpy Float64 ping-pong (round trips/s)", ceiling)]
+    ceiling = bare_lockstep(2.0, in_cpp=True)
+    rows = [("bare rclpy lock-step loop, events in C++ (baseline)", ceiling),
+            ("bare rclpy lock-step loop, spin_once from Python", bare_lockstep(2.0, in_cpp=False))]
     rows.append(("lock-step, one process, all topics", in_process(args.seconds, True)))
     rows.append(("lock-step, one process, no plant_state", in_process(args.seconds, False)))
     rows.append(("lock-step, plant + controller in two processes", cross_process(args.seconds)))
+    rows.append(("maglev up --processes separate (start-up included)", up_separate(max(args.seconds, 20.0))))
     rows.extend(plate_rows(args.seconds))
     py_rate, c_rate = ros_free(args.seconds)
     rows.append(("ROS-free runner, Python loop (same cores as nodes)", py_rate))
     rows.append(("ROS-free runner, compiled loop (numba)", c_rate))
-    print(f"{'measurement':55s} {'steps/s':>12s} {'x real time':>12s} {'/ ping-pong':>12s}")
+    print(f"{'measurement':55s} {'steps/s':>12s} {'x real time':>12s} {'/ baseline':>12s}")
     for name, rate in rows:
         print(f"{name:55s} {rate:12,.0f} {rate / RATE_HZ:12.1f} {rate / ceiling:12.2f}")
 
