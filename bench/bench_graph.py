@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import subprocess
 import time
+from typing import Any
 
 import rclpy
 from rclpy.context import Context
@@ -27,38 +28,48 @@ from maglev_plant.ros_spin import make_executor, spin_until
 RATE_HZ = 1000.0
 
 
-def bare_lockstep(seconds: float, *, in_cpp: bool) -> float:
+def bare_lockstep(seconds: float, *, in_cpp: bool = True, float64: bool = False) -> float:
     """Steps/s of the bare rclpy lock-step loop: a "plant" node publishes a GapMeasurement (a message
     object), a "controller" node answers each with a CoilCommand, whose arrival sends the next gap.
 
     The ceiling the graph is measured against: the same two messages a sample, nothing else.
     ``in_cpp``: spun as the graph spins (``spin_until`` with a wake future: every event in C++);
-    else one ``spin_once`` an event from Python.
+    else one ``spin_once`` an event from Python. ``float64``: std_msgs/Float64 both ways, depth 10
+    (the cheapest message rclpy moves: what a sample costs rclpy with no message of ours).
     """
     from maglev_interfaces.msg import CoilCommand, GapMeasurement
     from rclpy.task import Future
+    from std_msgs.msg import Float64
 
+    def gap_msg(index: int) -> Any:
+        return Float64(data=float(index)) if float64 else GapMeasurement(sample_index=index, gap_m=[0.005],
+                                                                          in_range=[True])
+
+    def command_for(msg: Any) -> Any:
+        return msg if float64 else CoilCommand(sample_index=msg.sample_index, value=[0.0])
+
+    def index_of(msg: Any) -> int:
+        return int(msg.data) if float64 else int(msg.sample_index)
+
+    gap_type, command_type, qos = (Float64, Float64, 10) if float64 else (GapMeasurement, CoilCommand, DATA_QOS)
     ctx = Context()
     rclpy.init(context=ctx)
     plant = rclpy.create_node("bare_plant", context=ctx)
     ctrl = rclpy.create_node("bare_controller", context=ctx)
-    pub_gap = plant.create_publisher(GapMeasurement, "bare_gap", DATA_QOS)
-    pub_cmd = ctrl.create_publisher(CoilCommand, "bare_command", DATA_QOS)
+    pub_gap = plant.create_publisher(gap_type, "bare_gap", qos)
+    pub_cmd = ctrl.create_publisher(command_type, "bare_command", qos)
     steps, finished = [0], Future[bool]()
     t_end = [float("inf")]
 
-    def on_gap(msg: GapMeasurement) -> None:
-        pub_cmd.publish(CoilCommand(sample_index=msg.sample_index, value=[0.0]))
-
-    def on_command(msg: CoilCommand) -> None:
+    def on_command(msg: Any) -> None:
         steps[0] += 1
         if time.perf_counter() >= t_end[0]:
             finished.set_result(True)
             return
-        pub_gap.publish(GapMeasurement(sample_index=msg.sample_index + 1, gap_m=[0.005], in_range=[True]))
+        pub_gap.publish(gap_msg(index_of(msg) + 1))
 
-    ctrl.create_subscription(GapMeasurement, "bare_gap", on_gap, DATA_QOS)
-    plant.create_subscription(CoilCommand, "bare_command", on_command, DATA_QOS)
+    ctrl.create_subscription(gap_type, "bare_gap", lambda msg: pub_cmd.publish(command_for(msg)), qos)
+    plant.create_subscription(command_type, "bare_command", on_command, qos)
     ex = make_executor(ctx)
     ex.add_node(plant)
     ex.add_node(ctrl)
@@ -66,7 +77,7 @@ def bare_lockstep(seconds: float, *, in_cpp: bool) -> float:
                timeout_s=10)
     t0 = time.perf_counter()
     t_end[0] = t0 + seconds
-    pub_gap.publish(GapMeasurement(sample_index=0, gap_m=[0.005], in_range=[True]))
+    pub_gap.publish(gap_msg(0))
     spin_until(ex, finished.done, wake=finished if in_cpp else None)
     rate = steps[0] / (time.perf_counter() - t0)
     ex.shutdown()
@@ -156,8 +167,9 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=3.0, help="simulated seconds per graph measurement")
     args, _ = parser.parse_known_args()
     ceiling = bare_lockstep(2.0, in_cpp=True)
-    rows = [("bare rclpy lock-step loop, events in C++ (baseline)", ceiling),
-            ("bare rclpy lock-step loop, spin_once from Python", bare_lockstep(2.0, in_cpp=False))]
+    rows = [("bare lock-step loop, message objects (baseline)", ceiling),
+            ("bare lock-step loop, message objects, spin_once", bare_lockstep(2.0, in_cpp=False)),
+            ("bare lock-step loop, std_msgs/Float64", bare_lockstep(2.0, float64=True))]
     rows.append(("lock-step, one process, all topics", in_process(args.seconds, True)))
     rows.append(("lock-step, one process, no plant_state", in_process(args.seconds, False)))
     rows.append(("lock-step, plant + controller in two processes", cross_process(args.seconds)))

@@ -13,8 +13,11 @@ import yaml
 from maglev_interfaces.msg import CoilCommand, GapMeasurement, PlantEvent
 from rclpy.parameter import Parameter
 
-from maglev_plant.errors import ParameterError
-from maglev_plant.graph_contract import DATA_QOS
+from maglev_experiments.nodes.forcing import ForcingNode
+from maglev_experiments.protocols import ImpulseProtocol
+from maglev_experiments.rig.graph import GraphOptions, run_graph
+from maglev_plant.errors import MaglevPlantError, ParameterError
+from maglev_plant.graph_contract import CLOCK, DATA_QOS, PLANT_STATE, subscription
 from maglev_plant.plant_node import PlantNode
 from maglev_plant.ros_spin import make_executor, spin_until
 
@@ -87,3 +90,28 @@ def test_wrong_mode_command_rejected(ros_context) -> None:
     ex.shutdown()
     probe.destroy_node()
     plant.destroy_node()
+
+
+def test_state_decimation_thins_plant_state_and_clock_only(ros_context) -> None:
+    """plant_state and /clock on every 10th sample; gap on every one (what a controller needs)."""
+    seen: dict[str, list[int]] = {"state": [], "clock_ms": []}
+
+    def nodes(ctx: object) -> list[rclpy.node.Node]:
+        # (a forcing node, with no force: with extra nodes the graph's plant waits for a force each sample)
+        listener = rclpy.create_node("decimation_probe", context=ctx)
+        subscription(listener, PLANT_STATE, lambda m: seen["state"].append(m.sample_index))
+        subscription(listener, CLOCK, lambda m: seen["clock_ms"].append(m.clock.sec * 1000 + m.clock.nanosec // 10**6))
+        no_force = ImpulseProtocol(impulse=0.0, pulse_s=0.002, at_s=0.1, duration_s=0.2)
+        return [ForcingNode(no_force, 1000.0, context=ctx), listener]
+
+    run = run_graph(GraphOptions(duration_s=0.2, state_decimation=10), extra_nodes=nodes,
+                    domain_id=ros_context.get_domain_id())
+    assert run.samples == 200 and list(run.sample_index) == list(range(201))
+    # (a listener may hear the first samples late; from the first it heard, every 10th and no other)
+    assert seen["state"] and seen["state"] == list(range(seen["state"][0], 201, 10)) and seen["state"][0] % 10 == 0
+    assert seen["clock_ms"] and all(ms % 10 == 0 for ms in seen["clock_ms"]) and seen["clock_ms"][-1] == 200
+
+
+def test_state_decimation_below_one_is_refused(ros_context) -> None:
+    with pytest.raises(MaglevPlantError, match="state_decimation"):
+        PlantNode(context=ros_context, parameter_overrides=[Parameter("state_decimation", value=0)])

@@ -119,9 +119,14 @@ class PlantNode(Node):
         self.duration_s = d("duration_s", 0.0, "Stop advancing after this simulated time, s (0 = never)")
         self.publish_state = d("publish_state", True, "Publish the truth state on plant_state every sample")
         self.publish_clock = d("publish_clock", True, "Publish /clock every sample")
+        self.state_decimation = d("state_decimation", 1, "Publish plant_state and /clock on every N-th sample "
+                                  "only (1 = every sample); gap and coil_current always go out every sample",
+                                  read_only=True)
         self.peer_timeout_s = d("peer_timeout_s", 3.0, "Lock-step: a peer silent this long is a PEER_TIMEOUT, s")
         if self.mode not in ("lockstep", "realtime"):
             raise MaglevPlantError(f"mode must be 'lockstep' or 'realtime', not {self.mode!r}")
+        if self.state_decimation < 1:
+            raise MaglevPlantError(f"state_decimation must be an integer >= 1, not {self.state_decimation}")
         for name, value in (("rate_hz", rate_hz), ("peer_timeout_s", self.peer_timeout_s),
                             ("duration_s", self.duration_s)):
             if not (math.isfinite(value) and value >= 0.0) or (name != "duration_s" and value == 0.0):
@@ -329,9 +334,10 @@ class PlantNode(Node):
     def _publish(self, s: Sample) -> None:
         header = (sample_stamp_ns(s.index, self.sim.rate_hz), "")
         send = self.unpublished.publish
-        if self.publish_clock:
+        truth_due = self.state_decimation == 1 or s.index % self.state_decimation == 0
+        if self.publish_clock and truth_due:
             send(self.pub_clock, CLOCK.wire.encode_values((header[0],)))
-        if self.publish_state:
+        if self.publish_state and truth_due:
             send(self.pub_state, PLANT_STATE.wire.encode_values(
                 (header, s.index, self.sim.model.name, self._state_names, s.state.tolist())))
         # (.tolist(): packing Python floats is twice as fast as packing numpy scalars)
@@ -409,7 +415,8 @@ def main(args: list[str] | None = None) -> None:
 
     Exit status: 0 at the end of a ``duration_s`` run or after SIGINT / SIGTERM, 3 after a fault
     that stopped the plant (a peer timeout with ``duration_s``, a second plant), 2 for bad input.
-    A realtime plant prints its accounting as one JSON line on stdout when it ends.
+    It prints one JSON line on stdout when it ends: the samples it advanced, and a realtime plant's
+    accounting under ``"realtime"``.
     """
     nodes: list[PlantNode] = []
 
@@ -422,8 +429,13 @@ def main(args: list[str] | None = None) -> None:
         return node.finished and (node.duration_s > 0.0 or node.exit_status != 0)
 
     def report() -> None:
-        if nodes and nodes[0].mode == "realtime":
-            sys.stdout.write(json.dumps({"realtime": nodes[0].realtime_report()}) + "\n")
+        if not nodes:
+            return
+        node = nodes[0]
+        summary: dict[str, object] = {"samples": node.sim.index, "faulted": node.faulted}
+        if node.mode == "realtime":
+            summary["realtime"] = node.realtime_report()
+        sys.stdout.write(json.dumps(summary) + "\n")
 
     run_node_process("maglev_plant", build, args=args, done=finished,
                      exit_code=lambda: nodes[0].exit_status if nodes else 0, after=report)

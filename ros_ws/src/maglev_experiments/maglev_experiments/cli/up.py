@@ -19,6 +19,7 @@ from maglev_experiments.cli.common import (
     CliError,
     ProgressLine,
     check_law_settings,
+    count,
     emit,
     load_plant,
     parse_settings,
@@ -45,7 +46,8 @@ def node_commands(options: GraphOptions) -> list[list[str]]:
 
     common = p("model", options.model) + p("params", options.params or "''") + p("rate_hz", float(options.rate_hz))
     plant = [executable("maglev_plant", "plant"), "--ros-args", *common, *p("mode", options.mode),
-             *p("duration_s", float(options.duration_s)), *p("initial_gap_offset_m", options.initial_gap_offset_m)]
+             *p("duration_s", float(options.duration_s)), *p("initial_gap_offset_m", options.initial_gap_offset_m),
+             *p("state_decimation", int(options.state_decimation))]
     ctrl = [executable("maglev_control", "controller"), "--ros-args", *common, *p("controller", options.controller)]
     for k, v in options.controller_settings.items():
         ctrl += p(k, v if isinstance(v, str | bool) else float(v))
@@ -165,6 +167,8 @@ def up_separate(options: GraphOptions) -> dict[str, Any]:
     for line in out.splitlines():
         if line.startswith("{"):
             result.update(json.loads(line))
+    if "samples" in result:  # start-up included: the rate a user waits for
+        result["steps_per_s"] = result["samples"] / result["wall_s"]
     return result
 
 
@@ -206,7 +210,7 @@ def _options(args: argparse.Namespace) -> GraphOptions:
                        f"outside ({contact * 1e3:g}, {drop * 1e3:g}) mm between the magnet and the catcher")
     return GraphOptions(model=args.model, params=args.params or "", controller=args.controller, rate_hz=args.rate,
                         mode=args.mode, duration_s=args.duration, controller_settings=settings,
-                        initial_gap_offset_m=args.initial_offset_mm * 1e-3)
+                        initial_gap_offset_m=args.initial_offset_mm * 1e-3, state_decimation=args.state_decimation)
 
 
 def _handle_up(args: argparse.Namespace) -> int:
@@ -239,6 +243,9 @@ def add_graph_arguments(p: argparse.ArgumentParser, *, duration_default: float) 
                    help="lockstep: deterministic, as fast as the graph goes; realtime: wall-clock timer")
     p.add_argument("--duration", type=real("s", gt=0), default=duration_default, help="simulated time, s")
     p.add_argument("--initial-offset-mm", type=real("mm"), default=0.0, help="initial gap minus set point, mm")
+    p.add_argument("--state-decimation", type=count(1, what="samples"), default=1, metavar="N",
+                   help="publish plant_state and /clock on every N-th sample only (gap and coil_current: every "
+                        "sample); 1 = every sample")
     p.add_argument("--json", action="store_true", help="print JSON for scripts")
 
 

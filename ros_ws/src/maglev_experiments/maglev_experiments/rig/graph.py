@@ -41,6 +41,7 @@ class GraphOptions:
     initial_gap_offset_m: float = 0.0
     controller_settings: Mapping[str, float | str] = field(default_factory=dict)  # read only
     publish_state: bool = True
+    state_decimation: int = 1  # plant_state and /clock on every N-th sample
     record_gaps: bool = True
 
     def __post_init__(self) -> None:
@@ -122,6 +123,7 @@ def build_rig(options: GraphOptions, context: Context, *, wait_for_force: bool,
             Parameter("duration_s", value=float(options.duration_s if duration_s is None else duration_s)),
             Parameter("initial_gap_offset_m", value=float(options.initial_gap_offset_m)),
             Parameter("publish_state", value=options.publish_state),
+            Parameter("state_decimation", value=int(options.state_decimation)),
             Parameter("wait_for_force", value=wait_for_force),
             # Peers in this process cannot die apart from it, and an experiment node here may hold
             # the lock-step plant between goals on purpose: no peer timeout.
