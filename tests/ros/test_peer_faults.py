@@ -106,9 +106,8 @@ def test_experiment_node_killed_plant_times_out_waiting_for_force(procs, probe, 
     client = _goal_client(ros_context, probe.executor)
     experiment = procs.start("experiment", args=INFO_LOG)
     procs.start("controller", *RIG)
-    # 3 s, not 1: the plant waits for the force from the moment the goal sets wait_for_force, and
-    # the experiment node arms only when that parameter call has answered (over 1 s once, with both
-    # cores loaded), so 1 s could end the run before the goal started.
+    # 3 s: a generous bound for a force a process away on a loaded machine (the plant counts the
+    # forcing peer silent only once it has sent a force for this goal, so arming takes what it takes).
     plant = procs.start("plant", *RIG, "peer_timeout_s:=3.0", "duration_s:=600.0")
     assert probe.wait_for(lambda: len(probe.statuses) >= 50, START_TIMEOUT_S)
     _send_goal(client, probe.executor, {"freq_hz": 12.0, "amplitude_n": 0.1, "n_periods": 10000}, procs, experiment)

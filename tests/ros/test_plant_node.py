@@ -17,7 +17,7 @@ from maglev_experiments.nodes.forcing import ForcingNode
 from maglev_experiments.protocols import ImpulseProtocol
 from maglev_experiments.rig.graph import GraphOptions, run_graph
 from maglev_plant.errors import MaglevPlantError, ParameterError
-from maglev_plant.graph_contract import CLOCK, DATA_QOS, PLANT_STATE, subscription
+from maglev_plant.graph_contract import CLOCK, DATA_QOS, PLANT_EVENTS, PLANT_STATE, subscription
 from maglev_plant.plant_node import PlantNode
 from maglev_plant.ros_spin import make_executor, spin_until
 
@@ -115,3 +115,41 @@ def test_state_decimation_thins_plant_state_and_clock_only(ros_context) -> None:
 def test_state_decimation_below_one_is_refused(ros_context) -> None:
     with pytest.raises(MaglevPlantError, match="state_decimation"):
         PlantNode(context=ros_context, parameter_overrides=[Parameter("state_decimation", value=0)])
+
+
+def test_forcing_peer_is_counted_silent_only_once_it_has_sent_a_force(ros_context) -> None:
+    """wait_for_force set while the experiment node is still arming is no PEER_TIMEOUT; once forces
+    came and stop, the plant says it waits for the force (and, with a duration, stops)."""
+    from maglev_interfaces.msg import ExternalForce
+
+    from maglev_control.controller_node import ControllerNode
+
+    timeout_s = 0.3
+    plant = PlantNode(context=ros_context, parameter_overrides=[
+        Parameter("peer_timeout_s", value=timeout_s), Parameter("duration_s", value=10.0)])
+    controller = ControllerNode(context=ros_context)
+    probe = rclpy.create_node("probe", context=ros_context)
+    events: list[PlantEvent] = []
+    subscription(probe, PLANT_EVENTS, events.append)
+    force = probe.create_publisher(ExternalForce, "force", DATA_QOS)
+    ex = make_executor(ros_context)
+    for node in (plant, controller, probe):
+        ex.add_node(node)
+    assert spin_until(ex, lambda: plant.sim.index >= 20, timeout_s=10)
+    plant.set_parameters([Parameter("wait_for_force", value=True)])
+    stalled_at = plant.sim.index
+    # Five peer timeouts with no force yet: an arming peer, not a silent one. (The one wall-clock
+    # window of this file: the behaviour under test is that nothing happens in it.)
+    spin_until(ex, lambda: bool(events), timeout_s=5 * timeout_s + 0.5)
+    assert not [e for e in events if e.kind == PlantEvent.PEER_TIMEOUT] and not plant.finished
+    assert plant.sim.index == stalled_at  # its command came; its force did not
+    # One force: the plant goes on; then silence, counted now.
+    assert spin_until(ex, lambda: force.get_subscription_count() > 0, timeout_s=5)
+    force.publish(ExternalForce(sample_index=plant.sim.index, force_n=0.0))
+    assert spin_until(ex, lambda: any(e.kind == PlantEvent.PEER_TIMEOUT for e in events), timeout_s=10)
+    event = next(e for e in events if e.kind == PlantEvent.PEER_TIMEOUT)
+    assert "waiting for the force (experiment node)" in event.detail and plant.finished
+    assert plant.sim.index == stalled_at + 1
+    ex.shutdown()
+    for node in (probe, controller, plant):
+        node.destroy_node()

@@ -157,6 +157,9 @@ class PlantNode(Node):
         # that is still starting is not a silent peer).
         self._waiting_since_s: float | None = None
         self._peer_silent = False
+        # The forcing peer likewise, counted from its first force since wait_for_force was set: the
+        # experiment node arms once that parameter call has answered, over 3 s later on a loaded machine.
+        self._force_heard = False
         self.schedule: RealtimeSchedule | None = None
 
         self.pub_gap = publisher(self, GAP)
@@ -207,6 +210,8 @@ class PlantNode(Node):
             if p.name == "peer_timeout_s" and not (math.isfinite(p.value) and p.value > 0.0):
                 return SetParametersResult(successful=False, reason="peer_timeout_s must be finite and > 0")
         for p in params:  # all valid: apply
+            if p.name == "wait_for_force" and p.value and not self.wait_for_force:
+                self._force_heard = False  # a forcing peer that starts now is not yet a silent one
             if p.name in ("wait_for_force", "duration_s", "publish_state", "publish_clock", "peer_timeout_s"):
                 setattr(self, p.name, p.value)
         return SetParametersResult(successful=True)
@@ -242,6 +247,7 @@ class PlantNode(Node):
             self._event(PlantEvent.REJECTED_INPUT, -1, "force message with a non-finite value ignored")
             return
         self._force = _HeldForce(msg.sample_index, msg.force_n, msg.actuator_offset)
+        self._force_heard = True
         if self.mode == "lockstep":
             self._try_advance()
 
@@ -284,7 +290,9 @@ class PlantNode(Node):
         if self._last_progress_index == self.sim.index:
             self._publish(self.sim.sample())
             silent_s = 0.0 if self._waiting_since_s is None else time.monotonic() - self._waiting_since_s
-            if not self._peer_silent and self._waiting_since_s is not None and silent_s >= self.peer_timeout_s:
+            peer_starting = self._pending_command is not None and not self._force_heard
+            if (not self._peer_silent and not peer_starting and self._waiting_since_s is not None
+                    and silent_s >= self.peer_timeout_s):
                 self._peer_silent = True
                 self._peer_timeout(silent_s)
         self._last_progress_index = self.sim.index
