@@ -4,7 +4,7 @@ Plant, controller and recorder run as the installed executables (separate proces
 lab machine); a parameter client in this process switches the law pd <-> lqr every
 ``--switch-s``. Reported: messages lost (the recorder's tally against the publishers' sample
 indices), the plant's realtime accounting (samples, overruns, worst lateness), switches accepted,
-and each process's resident memory at the start and the end.
+and each process's resident memory at the first switch (kernels loaded) and at the end.
 
     python bench/bench_soak.py [--minutes 10] [--switch-s 10] [--rate-hz 1000] [--json]
 
@@ -60,15 +60,15 @@ def main() -> None:
         rss_start: dict[str, float] = {}
         started = time.monotonic()
         with ParamClient("/maglev_controller", timeout_s=10.0) as client:
-            time.sleep(2.0)
-            rss_start = {name: rss_mib(p.pid) for name, p in procs.items()}
             next_switch = time.monotonic() + args.switch_s
-            rss_end = dict(rss_start)
+            rss_end: dict[str, float] = {}
             while procs["plant"].poll() is None:
                 for name, p in procs.items():  # the last reading before the plant ends its run
                     if p.poll() is None:
                         rss_end[name] = rss_mib(p.pid)
                 if time.monotonic() >= next_switch:
+                    if not rss_start:  # at the first switch: every process has loaded its kernels by now
+                        rss_start = dict(rss_end)
                     result = client.set({"controller": laws[switches % 2]})
                     switches += 1
                     accepted += bool(result and result[0][1])
