@@ -92,7 +92,11 @@ def test_sigkill_then_repair_gives_a_readable_bag(tmp_path, ros_context) -> None
             reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages(connections=[conns["/gap"]])
         ]
     index = np.array([g.sample_index for g in gaps])
-    assert report["recovered"]["/gap"] == len(gaps) > 500
+    # The kill comes once the bag holds more than 400 kB and a tally: two or three chunks of about 0.2 s
+    # (flush_period_s) each, the last maybe cut. At least the first whole chunk must come back: 150
+    # gaps leaves room for a chunk closed by size. (It asked for 500 before: two or three whole chunks
+    # at the moment of the kill was a coin flip, and the soak hit 383.)
+    assert report["recovered"]["/gap"] == len(gaps) >= 150
     assert index[-1] < 4000  # the tail after the kill is gone ...
     unique = np.unique(index)
     np.testing.assert_array_equal(unique, np.arange(unique[0], unique[-1] + 1))  # ... the rest has no hole
