@@ -146,3 +146,17 @@ def test_a_rig_starts_after_the_previous_one_stopped(realtime_rig, ros_context) 
     cli = [sys.executable, "-m", "maglev_experiments.cli.main", "up", "--duration", "0.2", "--json"]
     again = subprocess.run(cli, env=dict(os.environ), capture_output=True, text=True, timeout=60)
     assert again.returncode == 0, again.stderr
+
+
+def test_up_separate_reports_the_plant_s_samples() -> None:
+    # The plant process's last stdout line is its summary; `maglev up` reads it, so the two-process
+    # run reports what a one-process run does (samples, steps_per_s with the start-up in the wall time).
+    import json
+
+    cli = [sys.executable, "-m", "maglev_experiments.cli.main", "up", "--duration", "0.5", "--processes",
+           "separate", "--json"]
+    done = subprocess.run(cli, env=dict(os.environ), capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    result = json.loads(done.stdout[done.stdout.index("{"):])
+    assert result["processes"] == "separate" and result["plant_exit"] == 0 and result["samples"] == 500
+    assert result["faulted"] is False and result["steps_per_s"] == pytest.approx(500 / result["wall_s"])
