@@ -40,7 +40,6 @@ def spin_until(
     done: Callable[[], bool],
     *,
     timeout_s: float | None = None,
-    on_idle: Callable[[], None] | None = None,
     until_stop: bool = True,
     wake: Future | None = None,
 ) -> bool:
@@ -51,7 +50,7 @@ def spin_until(
     clean stop itself (cancel a goal, drain a recorder), which the stop watchdog bounds.
 
     ``wake``: a future that is done once ``done()`` may have turned true (the plant's
-    ``finished_future``, or a future nothing completes). With it, and no ``on_idle``, the executor
+    ``finished_future``, or a future nothing completes). With it, the executor
     runs every event in C++ (``spin_until_future_complete``; the per-event Python round trip of
     ``spin_once`` costs about a fifth of a lock-step sample) and comes back to Python when ``wake``
     is done, when a stop is requested (the signal handler completes the future the C++ loop waits
@@ -62,7 +61,7 @@ def spin_until(
     deadline = None if timeout_s is None else time.monotonic() + timeout_s
     context = executor.context
     stop = process.current() if until_stop else None
-    woken = _woken_by(wake, stop) if wake is not None and on_idle is None else None
+    woken = _woken_by(wake, stop) if wake is not None else None
     try:
         while context.ok() and not done():
             if stop is not None and stop.requested:
@@ -73,8 +72,6 @@ def spin_until(
                 executor.spin_until_future_complete(woken, timeout_sec=SPIN_SLICE_S)
             else:
                 executor.spin_once(timeout_sec=SPIN_SLICE_S)
-            if on_idle is not None:
-                on_idle()
         return done()
     finally:
         if woken is not None and stop is not None:
