@@ -14,6 +14,10 @@ N="${1:-10}"
 KEEP="${2:-}"
 BUSY_RUNS=3
 export MAGLEV_VENV="${MAGLEV_VENV:-$ROOT/.venv}"
+# A DDS domain of the soak's own, outside both the suite's default (1-100, by pid) and the private
+# domains of demos and reproductions (101-200): a suite or a demo run beside the soak cannot join
+# its graphs and turn a pass into a collision (seen once, 2026-12-21).
+export MAGLEV_TEST_DOMAIN_ID="${MAGLEV_TEST_DOMAIN_ID:-$(( 201 + RANDOM % 30 ))}"
 WORK="$(mktemp -d /tmp/maglev-soak.XXXXXX)"
 HOG_PID=""
 cleanup() {
@@ -23,6 +27,7 @@ cleanup() {
 trap cleanup EXIT
 
 git clone --quiet "$ROOT" "$WORK/clone"
+echo "soak: $(git -C "$WORK/clone" rev-parse --short HEAD) on ROS_DOMAIN_ID $MAGLEV_TEST_DOMAIN_ID, logs in $WORK"
 cd "$WORK/clone"
 bash scripts/setup_env.sh >"$WORK/setup.log" 2>&1 || { echo "soak: set-up failed, see $WORK/setup.log"; exit 1; }
 # shellcheck disable=SC1091
