@@ -11,7 +11,6 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-import scipy.linalg
 
 from maglev_control.controller import FloatArray
 from maglev_control.errors import LawDesignError
@@ -67,6 +66,8 @@ def zoh(plant: LinearModel, dt_s: float) -> tuple[FloatArray, FloatArray, FloatA
     big[:n, :n] = plant.A
     big[:n, n : n + m] = plant.B
     big[:n, n + m :] = plant.E
+    import scipy.linalg  # here, not at import: 0.2 s that only a sampled design needs
+
     ex = scipy.linalg.expm(big * dt_s)
     return ex[:n, :n], ex[:n, n : n + m], ex[:n, n + m :]
 

@@ -13,7 +13,6 @@ as the current it drives). With these, both balls close at about 100-150 rad/s, 
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg
 
 from maglev_control.controller import FloatArray
 from maglev_control.errors import LawDesignError
@@ -24,6 +23,12 @@ DEFAULT_Q_GAP = 1.0e7  # 1/m^2
 DEFAULT_Q_VELOCITY = 1.0e3  # s^2/m^2
 DEFAULT_Q_CURRENT = 1.0  # 1/A^2
 DEFAULT_R_PER_A2 = 1.0  # per A^2 of the current driven by the command
+
+
+def _linalg():  # scipy.linalg on first use: 0.2 s that a command needing no Riccati solve must not pay
+    import scipy.linalg
+
+    return scipy.linalg
 
 
 def state_weights(plant: LinearModel, q_gap: float, q_velocity: float, q_current: float) -> FloatArray:
@@ -43,7 +48,7 @@ def continuous_lqr(A: FloatArray, B: FloatArray, Q: FloatArray, R: FloatArray) -
     """Continuous LQR gain ``K`` (m, n) minimising the integral of ``x'Qx + u'Ru``."""
     _check_care_inputs("continuous LQR", A, B, Q, R)
     try:
-        P = scipy.linalg.solve_continuous_are(A, B, Q, R)
+        P = _linalg().solve_continuous_are(A, B, Q, R)
         K = np.linalg.solve(R, B.T @ P)
     except (np.linalg.LinAlgError, ValueError) as err:
         raise LawDesignError(f"continuous LQR Riccati equation has no stabilising solution: {err}") from None
@@ -54,7 +59,7 @@ def discrete_lqr(Phi: FloatArray, Gamma: FloatArray, Q: FloatArray, R: FloatArra
     """Discrete LQR gain ``K`` (m, n) minimising the sum of ``x_k'Qx_k + u_k'Ru_k``."""
     _check_care_inputs("discrete LQR", Phi, Gamma, Q, R)
     try:
-        P = scipy.linalg.solve_discrete_are(Phi, Gamma, Q, R)
+        P = _linalg().solve_discrete_are(Phi, Gamma, Q, R)
         K = np.linalg.solve(R + Gamma.T @ P @ Gamma, Gamma.T @ P @ Phi)
     except (np.linalg.LinAlgError, ValueError) as err:
         raise LawDesignError(f"discrete LQR Riccati equation has no stabilising solution: {err}") from None
@@ -67,7 +72,7 @@ def continuous_kalman(A: FloatArray, C: FloatArray, W: FloatArray, V: FloatArray
     _check_care_inputs("continuous Kalman", A, C, W, V)
     try:
         Cw, scale = _whiten(C, V)
-        P = scipy.linalg.solve_continuous_are(A.T, Cw.T, W / scale, np.eye(C.shape[0]))
+        P = _linalg().solve_continuous_are(A.T, Cw.T, W / scale, np.eye(C.shape[0]))
         L = P @ Cw.T @ np.linalg.inv(np.linalg.cholesky(V / scale))
     except (np.linalg.LinAlgError, ValueError) as err:
         raise LawDesignError(f"continuous Kalman Riccati equation not solvable: {err}") from None
@@ -83,7 +88,7 @@ def discrete_kalman(Phi: FloatArray, C: FloatArray, Qd: FloatArray, Rd: FloatArr
     _check_care_inputs("discrete Kalman", Phi, C, Qd, Rd)
     try:
         Cw, scale = _whiten(C, Rd)
-        P = scipy.linalg.solve_discrete_are(Phi.T, Cw.T, Qd / scale, np.eye(C.shape[0]))
+        P = _linalg().solve_discrete_are(Phi.T, Cw.T, Qd / scale, np.eye(C.shape[0]))
         M = np.linalg.solve(C @ P @ C.T + Rd / scale, C @ P).T
     except (np.linalg.LinAlgError, ValueError) as err:
         raise LawDesignError(f"discrete Kalman Riccati equation has no stabilising solution: {err}") from None
@@ -102,7 +107,7 @@ def van_loan_covariance(A: FloatArray, W: FloatArray, dt_s: float) -> FloatArray
     big[:n, :n] = -A
     big[:n, n:] = W
     big[n:, n:] = A.T
-    ex = scipy.linalg.expm(big * dt_s)
+    ex = _linalg().expm(big * dt_s)
     Qd = ex[n:, n:].T @ ex[:n, n:]
     return 0.5 * (Qd + Qd.T)
 

@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from maglev_plant.errors import ModelArgumentError, ModelDimensionError
+from maglev_plant.jit_cache import interpreted
 from maglev_plant.linear import LinearModel
 from maglev_plant.models import kernels as kn
 
@@ -279,7 +280,9 @@ class PlantModel(abc.ABC):
     def linearize(self, gap_m: float | None = None) -> LinearModel:
         """Linearisation at the equilibrium at ``gap_m``; outputs: gaps, then coil currents."""
         x_eq, u_eq = self.equilibrium(gap_m)
-        a, b, e = self.jacobian(0.0, x_eq, u_eq, 0.0)
+        # One evaluation, so the kernel's own Python source (identical results, tested): a command
+        # that needs nothing compiled is spared the 0.5-0.7 s of a process's first compiled call.
+        a, b, e = interpreted(type(self)._jac)(0.0, x_eq, u_eq, 0.0, self._flat)
         gap_rows = np.eye(self.n_channels, self.n_states)
         c = np.vstack([gap_rows, self.current_matrix])
         return LinearModel(

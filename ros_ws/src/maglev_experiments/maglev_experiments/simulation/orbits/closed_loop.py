@@ -23,12 +23,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
 from maglev_control.kernel import ControllerKernelData, block_offsets, controller_output, controller_update
 from maglev_experiments.simulation.orbits.errors import SystemDefinitionError
+from maglev_plant.jit_cache import cached_njit
 
 FloatArray = NDArray[np.float64]
 Dims = tuple[int, int, int, int, int]  # n_p states, m commands, q outputs, nc controller states, n_pp params
@@ -55,7 +55,7 @@ def loop_law(dims: Dims) -> Callable:
     n_p, m, q, nc, n_pp = dims
     o_ctrl = n_pp + q * n_p
 
-    @nb.njit(cache=False)
+    @cached_njit
     def law(z, p):
         y = np.empty(q)
         for i in range(q):
@@ -91,7 +91,7 @@ def _build(plant_rhs: Callable, plant_jac: Callable, dims: Dims) -> tuple[Callab
     n = n_p + nc
     law = loop_law(dims)
 
-    @nb.njit(cache=False)
+    @cached_njit
     def field(t, z, force_n, p):
         _, _, u, xc_rate = law(z, p)
         out = np.empty(n)
@@ -99,7 +99,7 @@ def _build(plant_rhs: Callable, plant_jac: Callable, dims: Dims) -> tuple[Callab
         out[n_p:] = xc_rate
         return out
 
-    @nb.njit(cache=False)
+    @cached_njit
     def gain(p, k, j):
         """``d du_k / d z_j``: ``(Dc C)[k, j]`` (plant state) or ``Cc[k, j - n_p]`` (controller state)."""
         if j >= n_p:
@@ -109,7 +109,7 @@ def _build(plant_rhs: Callable, plant_jac: Callable, dims: Dims) -> tuple[Callab
             acc += p[o_dc + k * q + r] * p[n_pp + r * n_p + j]
         return acc
 
-    @nb.njit(cache=False)
+    @cached_njit
     def jac(t, z, force_n, p):
         _, _, u, _ = law(z, p)
         a, b, e = plant_jac(t, z[:n_p], u, force_n, p[:n_pp])

@@ -15,6 +15,8 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
+from maglev_plant.jit_cache import cached_njit
+
 TWO_PI = 2.0 * math.pi
 
 
@@ -52,7 +54,7 @@ def extremes(a, b, c, omax, omin):
 def sweep_and_trajectory(flow: Callable) -> tuple[Callable, Callable]:
     """The brute-force ``sweep`` and the dense ``trajectory`` kernels of any compiled ``flow``."""
 
-    @nb.njit(cache=False)
+    @cached_njit
     def sweep(z0, freqs_hz, f0_n, p, steps_per_period, n_transient, n_record, obs, obs_ref):
         """Stepped sweep with carried state; ``steps_per_period`` (nf,) integer steps at each frequency."""
         n = z0.size
@@ -84,7 +86,7 @@ def sweep_and_trajectory(flow: Callable) -> tuple[Callable, Callable]:
                 z = z0.copy()
         return poincare, peak, ok, z
 
-    @nb.njit(cache=False)
+    @cached_njit
     def trajectory(z0, s0, n_periods, steps_per_period, period_s, f0_n, p):
         n = z0.size
         out = np.empty((n_periods * steps_per_period + 1, n))

@@ -20,12 +20,12 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
-import numba as nb
 import numpy as np
 
 from maglev_experiments.simulation.orbits.errors import UnknownNameError
 from maglev_experiments.simulation.orbits.flow import TWO_PI, FlowKernels, extremes, sweep_and_trajectory
 from maglev_experiments.simulation.orbits.sdirk import build_sdirk3
+from maglev_plant.jit_cache import cached_njit
 
 # RK4 (classical): nodes and weights
 RK4_NODES = (0.0, 0.5, 0.5, 1.0)
@@ -56,7 +56,7 @@ def flow_kernels(field: Callable, jac: Callable, method: str = "rk4") -> FlowKer
 
 
 def _build(field: Callable, jac: Callable) -> FlowKernels:
-    @nb.njit(cache=False)
+    @cached_njit
     def flow(z0, s0, s1, nsteps, period_s, f0_n, p, obs):
         n = z0.size
         h = (s1 - s0) / nsteps
@@ -90,7 +90,7 @@ def _build(field: Callable, jac: Callable) -> FlowKernels:
             om = o0
         return z, omax, omin
 
-    @nb.njit(cache=False)
+    @cached_njit
     def stage(s, y, dy, n, period_s, f0_n, p):
         """Derivative ``dy`` of the packed ``y = [z, Phi (row-major), dz/dT, dz/df0]`` at phase ``s``."""
         c = math.cos(TWO_PI * s)
@@ -107,7 +107,7 @@ def _build(field: Callable, jac: Callable) -> FlowKernels:
             dy[n + i * (n + 2) + n] += fz[i]
             dy[n + i * (n + 2) + n + 1] += period_s * ef[i] * c
 
-    @nb.njit(cache=False)
+    @cached_njit
     def flow_var(z0, s0, s1, nsteps, period_s, f0_n, p, obs):
         n = z0.size
         size = n + n * (n + 2)

@@ -23,7 +23,6 @@ import math
 from collections.abc import Callable, Mapping
 from typing import Any
 
-import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
@@ -31,6 +30,7 @@ from maglev_control.kernel import block_offsets
 from maglev_experiments.simulation.orbits.closed_loop import Dims, loop_law
 from maglev_experiments.simulation.orbits.flow import TWO_PI, FlowKernels, extremes, sweep_and_trajectory
 from maglev_experiments.simulation.orbits.system import ForcedSystem, forced_response_scale
+from maglev_plant.jit_cache import cached_njit
 
 FloatArray = NDArray[np.float64]
 _CACHE: dict[tuple[int, int, Dims], FlowKernels] = {}
@@ -53,7 +53,7 @@ def _build(plant_rhs: Callable, plant_jac: Callable, dims: Dims) -> FlowKernels:
     n = n_p + nd
     law = loop_law(dims)
 
-    @nb.njit(cache=False)
+    @cached_njit
     def plant_flow(x, u, s0, hs, nsub, period_s, f0_n, pp, obs, omax, omin, om, o1):
         """RK4 of the plant over phase ``[s0, s0 + hs]`` with ``u`` held; running extremes of ``x[obs]``."""
         h = hs / nsub
@@ -74,7 +74,7 @@ def _build(plant_rhs: Callable, plant_jac: Callable, dims: Dims) -> FlowKernels:
                 om = o0
         return x, omax, omin, om, o1
 
-    @nb.njit(cache=False)
+    @cached_njit
     def flow(z0, s0, s1, nsteps, period_s, f0_n, p, obs):
         hs = (s1 - s0) / nsteps
         nsub = int(p[o_nsub])
@@ -91,7 +91,7 @@ def _build(plant_rhs: Callable, plant_jac: Callable, dims: Dims) -> FlowKernels:
             z = np.concatenate((x, xc))
         return z, omax, omin
 
-    @nb.njit(cache=False)
+    @cached_njit
     def plant_var(x, u, s, period_s, f0_n, pp):
         """Derivative of the plant's augmented state ``[x | dx/dx0 | dx/du | dx/dT | dx/df0]``."""
         c = math.cos(TWO_PI * s)
@@ -105,7 +105,7 @@ def _build(plant_rhs: Callable, plant_jac: Callable, dims: Dims) -> FlowKernels:
         d[:, 2 + n_p + m] += period_s * e[:, 0] * c
         return d
 
-    @nb.njit(cache=False)
+    @cached_njit
     def flow_var(z0, s0, s1, nsteps, period_s, f0_n, p, obs):
         hs = (s1 - s0) / nsteps
         nsub = int(p[o_nsub])

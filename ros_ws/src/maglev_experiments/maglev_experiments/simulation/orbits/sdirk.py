@@ -18,6 +18,7 @@ import numba as nb
 import numpy as np
 
 from maglev_experiments.simulation.orbits.flow import TWO_PI, FlowKernels, extremes, sweep_and_trajectory
+from maglev_plant.jit_cache import cached_njit
 
 GAMMA = 0.435866521508459  # root of x^3 - 3x^2 + 3x/2 - 1/6 in (1/6, 1/2): L-stable, order 3
 A21 = 0.5 * (1.0 - GAMMA)
@@ -78,7 +79,7 @@ def lu_solve(lu, piv, b, x):
 def build_sdirk3(field: Callable, jac: Callable) -> FlowKernels:
     """SDIRK3 kernels for the njit ``field`` and ``jac``."""
 
-    @nb.njit(cache=False)
+    @cached_njit
     def newton_matrix(s, y, hg, period_s, f0_n, p, lu, piv):
         """Factor ``I - hg T J(y)`` into ``lu``/``piv``; return ``J`` and the force column."""
         jz, ef = jac(period_s * s, y, f0_n * math.cos(TWO_PI * s), p)
@@ -91,7 +92,7 @@ def build_sdirk3(field: Callable, jac: Callable) -> FlowKernels:
         lu_factor(lu, lu, piv)
         return jz, ef
 
-    @nb.njit(cache=False)
+    @cached_njit
     def stage(s, base, y, kv, hg, lu, piv, period_s, f0_n, p, g, dy):
         """Solve ``Y = base + hg T field(Y)`` in place (``y`` holds the guess); ``kv = (Y - base) / hg``."""
         n = base.size
@@ -112,7 +113,7 @@ def build_sdirk3(field: Callable, jac: Callable) -> FlowKernels:
         for i in range(n):
             kv[i] = (y[i] - base[i]) / hg
 
-    @nb.njit(cache=False)
+    @cached_njit
     def flow(z0, s0, s1, nsteps, period_s, f0_n, p, obs):
         n = z0.size
         h = (s1 - s0) / nsteps
@@ -147,7 +148,7 @@ def build_sdirk3(field: Callable, jac: Callable) -> FlowKernels:
             om = o0
         return z, omax, omin
 
-    @nb.njit(cache=False)
+    @cached_njit
     def derivative(s, y, kv, rhs, hg, period_s, f0_n, p, lu, piv, dy, dk):
         """Stage derivative at converged ``Y``: ``dY = M^-1 (rhs + hg X)``, ``dK = T J dY + X``
         (``X`` = explicit dK/dT, dK/df0 columns; ``rhs`` is overwritten); refactors ``lu`` at ``Y``."""
@@ -169,7 +170,7 @@ def build_sdirk3(field: Callable, jac: Callable) -> FlowKernels:
                     for j in range(n + 2):
                         dk[i, j] += jq * dy[q, j]
 
-    @nb.njit(cache=False)
+    @cached_njit
     def flow_var(z0, s0, s1, nsteps, period_s, f0_n, p, obs):
         n = z0.size
         h = (s1 - s0) / nsteps

@@ -11,7 +11,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.optimize
 from numpy.typing import NDArray
 
 from maglev_experiments.simulation.orbits.errors import OptionError
@@ -97,6 +96,8 @@ def stability_limit(
         raise OptionError("lo", f"need finite lo < hi, got {lo}, {hi}")
     if n_scan < 2:
         raise OptionError("n_scan", f"must be >= 2, not {n_scan}")
+    from scipy.optimize import brentq  # here: scipy.optimize costs 0.25 s of every orbits command's start
+
     values = np.linspace(lo, hi, n_scan)
 
     def rate(v: float) -> float:
@@ -105,7 +106,7 @@ def stability_limit(
     rates = np.array([rate(v) for v in values])
     limits = []
     for i in np.flatnonzero(np.sign(rates[:-1]) * np.sign(rates[1:]) < 0):
-        limits.append(float(scipy.optimize.brentq(rate, values[i], values[i + 1], xtol=xtol)))
+        limits.append(float(brentq(rate, values[i], values[i + 1], xtol=xtol)))
     msg = (
         f"{len(limits)} stability boundary(ies) in [{lo}, {hi}]"
         if limits
