@@ -3,7 +3,8 @@
 Writes a bag of GapMeasurement (/gap, 1 sensor) and CoilCurrent (/coil_current, 1 coil) messages,
 then times (1) :func:`maglev_experiments.bags.read_topic_arrays` on each topic and (2) rosbags
 ``AnyReader.messages`` + ``deserialize`` on the first ``--ref-messages`` gap messages (the
-reference is slow, so it is timed on a subset and reported per message). Run briefly:
+reference is slow, so it is timed on a subset and reported per message); each bulk decode is a
+figure against the reference. Run briefly:
 
     PYTHONPATH=ros_ws/src/maglev_experiments python bench/bench_bag_decode.py --messages 200000
 """
@@ -12,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -21,13 +23,16 @@ from rosbags.highlevel import AnyReader
 
 from maglev_experiments.bags import read_topic_arrays, write_arrays_bag
 
+from figures import Figure, print_table
 
-def main() -> None:
+
+def main(argv: list[str] | None = None) -> list[Figure]:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--messages", type=int, default=200_000, help="messages per topic")
     parser.add_argument("--ref-messages", type=int, default=20_000, help="messages for the rosbags reference")
     parser.add_argument("--repeat", type=int, default=3, help="bulk timing: best of this many")
-    args = parser.parse_args()
+    parser.add_argument("--json", action="store_true", help="also print the measurements as JSON")
+    args = parser.parse_args(argv)
     n = args.messages
     with tempfile.TemporaryDirectory() as tmp:
         bag = Path(tmp) / "bench"
@@ -52,14 +57,25 @@ def main() -> None:
             for k, (conn, _, raw) in enumerate(reader.messages(connections=conns)):
                 if k == m:
                     break
-                values[k] = reader.deserialize(raw, conn.msgtype).gap_m[0]
+                values[k] = reader.deserialize(raw, conn.msgtype).gap_m[0]  # type: ignore[attr-defined]
         ref = time.perf_counter() - t0
         result["rosbags_deserialize_msgs_per_s"] = round(m / ref)
         result["speedup_gap"] = round(
             result["bulk_gap_msgs_per_s"] / result["rosbags_deserialize_msgs_per_s"], 1
         )
-        print(json.dumps(result))
+        if args.json:
+            print(json.dumps(result))
+    reference = f"rosbags AnyReader.messages + deserialize, /gap (first {m:,} messages)"
+    note = f"{n:,} messages per topic; bag written in {t_write:.2f} s"
+    return [
+        Figure("bench_bag_decode", f"read_topic_arrays {topic} (bulk CDR decode, best of {args.repeat})",
+               float(result[f"bulk_{topic.strip('/')}_msgs_per_s"]), "messages/s", reference,
+               float(result["rosbags_deserialize_msgs_per_s"]), note=note)
+        for topic in ("/gap", "/coil_current")
+    ]
 
 
 if __name__ == "__main__":
-    main()
+    figures = main()
+    if "--json" not in sys.argv[1:]:
+        print_table(figures)

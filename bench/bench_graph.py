@@ -1,7 +1,7 @@
 """Closed-loop lock-step throughput: ROS graph in one process, across two processes, ROS-free runner.
 
-Figures are steps (samples) per second of wall time; ratios are against real time at the
-sample rate and against the bare two-message rclpy lock-step loop measured in the same run.
+Figures are steps (samples) per second of wall time, each against the bare two-message rclpy
+lock-step loop (message objects) measured in the same run; the note gives the multiple of real time.
 Usage: python bench/bench_graph.py [--seconds S]
 """
 
@@ -24,6 +24,8 @@ from maglev_plant.graph_contract import DATA_QOS
 from maglev_plant.models import load_model
 from maglev_plant.plant_node import PlantNode
 from maglev_plant.ros_spin import make_executor, spin_until
+
+from figures import Figure, print_table
 
 RATE_HZ = 1000.0
 
@@ -100,7 +102,7 @@ def plate_rows(seconds: float) -> list[tuple[str, float]]:
 
     from maglev_control.robust.synthesis import design_controller_file
 
-    lqr = {"lqr.q_gap": 1.0, "lqr.q_velocity": 1.0, "lqr.q_current": 1.0, "lqr.r": 1.0}
+    lqr: dict[str, float | str] = {"lqr.q_gap": 1.0, "lqr.q_velocity": 1.0, "lqr.q_current": 1.0, "lqr.r": 1.0}
     rows = [("plate, lock-step, one process, LQR (Q = I, R = I)",
              in_process(seconds, True, "plate_hasegawa", "lqr", lqr))]
     with tempfile.TemporaryDirectory() as tmp:
@@ -162,13 +164,15 @@ def up_separate(seconds: float) -> float:
     return float(result["samples"]) / float(result["wall_s"])
 
 
-def main() -> None:
+BASELINE = "bare lock-step loop, message objects"
+
+
+def main(argv: list[str] | None = None) -> list[Figure]:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--seconds", type=float, default=3.0, help="simulated seconds per graph measurement")
-    args, _ = parser.parse_known_args()
+    args, _ = parser.parse_known_args(argv)
     ceiling = bare_lockstep(2.0, in_cpp=True)
-    rows = [("bare lock-step loop, message objects (baseline)", ceiling),
-            ("bare lock-step loop, message objects, spin_once", bare_lockstep(2.0, in_cpp=False)),
+    rows = [("bare lock-step loop, message objects, spin_once", bare_lockstep(2.0, in_cpp=False)),
             ("bare lock-step loop, std_msgs/Float64", bare_lockstep(2.0, float64=True))]
     rows.append(("lock-step, one process, all topics", in_process(args.seconds, True)))
     rows.append(("lock-step, one process, no plant_state", in_process(args.seconds, False)))
@@ -178,10 +182,9 @@ def main() -> None:
     py_rate, c_rate = ros_free(args.seconds)
     rows.append(("ROS-free runner, Python loop (same cores as nodes)", py_rate))
     rows.append(("ROS-free runner, compiled loop (numba)", c_rate))
-    print(f"{'measurement':55s} {'steps/s':>12s} {'x real time':>12s} {'/ baseline':>12s}")
-    for name, rate in rows:
-        print(f"{name:55s} {rate:12,.0f} {rate / RATE_HZ:12.1f} {rate / ceiling:12.2f}")
+    return [Figure("bench_graph", name, rate, "steps/s", BASELINE, ceiling,
+                   note=f"{rate / RATE_HZ:,.1f}x real time at {RATE_HZ:g} Hz") for name, rate in rows]
 
 
 if __name__ == "__main__":
-    main()
+    print_table(main())

@@ -25,6 +25,8 @@ from maglev_control.robust import (
 )
 from maglev_control.robust.mussv import worst_direction
 
+from figures import Figure, print_table
+
 
 def _bounds(m: np.ndarray, s: BlockStructure, repeat: int) -> dict[str, float]:
     tu, tl, tl_all = [], [], []
@@ -68,33 +70,44 @@ def random_search_rho_r(m: np.ndarray, n_real: int, n_complex: int, samples: int
     return best
 
 
-def main() -> None:
+def _bound_figures(label: str, r: dict[str, float], complex_r: dict[str, float] | None = None) -> list[Figure]:
+    """The lower bound against every start at every frequency; the mixed bounds against the complex ones."""
+    figures = [Figure(
+        "bench_mu", f"{label}: lower bound (starts skipped where the bounds meet)", r["lower_s"], "s",
+        "lower bound, every start at every frequency", r["lower_every_start_s"],
+        note=f"bound lost by skipping {r['lower_loss_vs_every_start']:.2g}; upper + lower {r['total_s']:.3f} s; "
+             f"peaks {r['peak_upper']:.4f} / {r['peak_lower']:.4f}; gap max {r['max_gap']:.3g}, "
+             f"median {r['median_gap']:.2g}",
+    )]  # fmt: skip
+    if complex_r is not None:
+        figures.append(Figure(
+            "bench_mu", f"{label}: upper + lower bound", r["total_s"], "s",
+            "the same, complexified structure (c1 c1 c1 c1 f1)", complex_r["total_s"], goal="< 1 s",
+            note=f"upper {r['upper_s']:.3f} s + lower {r['lower_s']:.3f} s",
+        ))  # fmt: skip
+    return figures
+
+
+def main(argv: list[str] | None = None) -> list[Figure]:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeat", type=int, default=3)
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     prob = get_problem("hata1998-structured")
     t = time.perf_counter()
     dk = dk_iteration(prob)
     t_dk = time.perf_counter() - t
-    print(
-        f"D-K design of hata1998-structured: {t_dk:.2f} s, {len(dk.history)} iterations, peak mu "
-        f"{dk.peak_mu:.4f}, controller order {dk.controller.nstates}"
-    )
+    assert dk.controller is not None, "the D-K design of hata1998-structured gave no controller"
     w = np.logspace(-2, 5, 200)
     m = freqresp(prob.closed_loop(dk.controller), w)
-    for label, s in (
-        ("mixed r1 r1 r1 c1 f1", prob.structure),
-        ("complex c1 c1 c1 c1 f1", prob.structure.complexified()),
-    ):
-        r = _bounds(m, s, args.repeat)
-        print(
-            f"Hata closed loop, {label}, 200 freqs: upper {r['upper_s']:.3f} s + "
-            f"lower {r['lower_s']:.3f} s = "
-            f"{r['total_s']:.3f} s; peaks {r['peak_upper']:.4f} / {r['peak_lower']:.4f}; gap max "
-            f"{r['max_gap']:.3g}, median {r['median_gap']:.2g}; lower with every start at every frequency "
-            f"{r['lower_every_start_s']:.3f} s (x{r['lower_every_start_s'] / r['lower_s']:.2f}), "
-            f"bound lost by skipping {r['lower_loss_vs_every_start']:.2g}"
-        )
+    mixed = _bounds(m, prob.structure, args.repeat)
+    complexified = _bounds(m, prob.structure.complexified(), args.repeat)
+    figures = [Figure(
+        "bench_mu", "D-K design of hata1998-structured", t_dk, "s",
+        "mu analysis of its closed loop (mixed upper + lower bound, 200 freqs)", mixed["total_s"], goal="< 60 s",
+        note=f"{len(dk.history)} iterations, peak mu {dk.peak_mu:.4f}, controller order {dk.controller.nstates}",
+    )]  # fmt: skip
+    figures += _bound_figures("Hata closed loop, mixed r1 r1 r1 c1 f1, 200 freqs", mixed, complexified)
+    figures += _bound_figures("Hata closed loop, complex c1 c1 c1 c1 f1, 200 freqs", complexified)
     # Where the mixed bounds are furthest apart: is the lower bound beaten by a brute-force search?
     ub = mu_upper_bound(m, prob.structure)
     lb = mu_lower_bound(m, prob.structure, LowerBoundOptions(), start_w=worst_direction(ub, m), upper=ub.upper)
@@ -106,11 +119,9 @@ def main() -> None:
     rng = np.random.default_rng(0)
     mr = rng.normal(size=(200, 5, 5)) + 1j * rng.normal(size=(200, 5, 5))
     r = _bounds(mr, BlockStructure.from_spec("r1 r1 r1 c1 c1"), args.repeat)
-    print(
-        f"random 5x5, r1 r1 r1 c1 c1, 200 matrices: {r['total_s']:.3f} s (upper {r['upper_s']:.3f}, lower "
-        f"{r['lower_s']:.3f}); gap max {r['max_gap']:.3g}, median {r['median_gap']:.2g}"
-    )
+    figures += _bound_figures("random 5x5, r1 r1 r1 c1 c1, 200 matrices", r)
+    return figures
 
 
 if __name__ == "__main__":
-    main()
+    print_table(main())

@@ -4,7 +4,8 @@ Same run, three ways, each the lock-step graph (plant, controller, experiment no
 goal) in this process: without a recorder; with the recorder node in the same executor; with the
 recorder in its own process. Figures: samples/s, messages/s published by the graph (7 per sample:
 gap, coil_current, plant_state, /clock, coil_command, controller_status, force) and written to the
-bag, messages lost by the accounting, and the ratio to the graph without a recorder.
+bag, messages lost by the accounting; each recorder's samples/s is a figure against the graph
+without a recorder, the rest goes in its note.
 Usage: python bench/bench_recording.py [--seconds S]
 """
 
@@ -20,6 +21,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 import rclpy
 from rclpy.context import Context
@@ -31,12 +33,14 @@ from maglev_experiments.protocols import HarmonicProtocol
 from maglev_experiments.rig.graph import GraphOptions, build_rig
 from maglev_plant.ros_spin import make_executor, spin_until
 
+from figures import Figure, print_table
+
 RATE_HZ = 1000.0
 DOMAIN_ID = int(os.environ.get("MAGLEV_BENCH_DOMAIN_ID", "57"))
 MESSAGES_PER_SAMPLE = 7
 
 
-def run(seconds: float, recorder: str, bag: Path) -> dict:
+def run(seconds: float, recorder: str, bag: Path) -> dict[str, Any]:
     """One lock-step run of ``seconds`` plant time; ``recorder``: none | inprocess | process."""
     proc = None
     if recorder == "process":
@@ -95,7 +99,7 @@ def run(seconds: float, recorder: str, bag: Path) -> dict:
         for n in nodes:
             n.destroy_node()
         ctx.try_shutdown()
-    out = {"samples_per_s": samples / wall, "published_per_s": MESSAGES_PER_SAMPLE * samples / wall}
+    out: dict[str, Any] = {"samples_per_s": samples / wall, "published_per_s": MESSAGES_PER_SAMPLE * samples / wall}
     report = None
     if rec is not None:
         report = report_dict(rec.close())
@@ -117,28 +121,31 @@ def run(seconds: float, recorder: str, bag: Path) -> dict:
     return out
 
 
-def main() -> None:
+NO_RECORDER = "lock-step graph without a recorder"
+LABELS = {"inprocess": "graph + recorder in the same executor", "process": "graph + recorder in its own process"}
+
+
+def main(argv: list[str] | None = None) -> list[Figure]:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--seconds", type=float, default=5.0, help="plant seconds per run (1 kHz)")
-    args, _ = parser.parse_known_args()
+    args, _ = parser.parse_known_args(argv)
     scratch = Path(tempfile.mkdtemp(prefix="maglev_bench_rec_"))
     try:
-        rows = [(mode, run(args.seconds, mode, scratch / mode)) for mode in ("none", "inprocess", "process")]
+        runs = {mode: run(args.seconds, mode, scratch / mode) for mode in ("none", "inprocess", "process")}
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
-    base = rows[0][1]["samples_per_s"]
-    print(
-        f"{'recorder':<11}{'samples/s':>11}{'published msg/s':>17}{'recorded msg/s':>16}{'lost':>6}"
-        f"{'/ no recorder':>15}"
-    )
-    for mode, r in rows:
-        rec = f"{r['recorded_per_s']:16,.0f}" if "recorded_per_s" in r else f"{'-':>16}"
-        lost = f"{r['lost']:6d}" if "lost" in r else f"{'-':>6}"
-        print(
-            f"{mode:<11}{r['samples_per_s']:11,.0f}{r['published_per_s']:17,.0f}{rec}{lost}"
-            f"{r['samples_per_s'] / base:15.2f}"
-        )
+    base = runs["none"]["samples_per_s"]
+    figures = []
+    for mode, label in LABELS.items():
+        r = runs[mode]
+        complete = "complete" if r["complete"] else "INCOMPLETE"
+        figures.append(Figure(
+            "bench_recording", label, r["samples_per_s"], "samples/s", NO_RECORDER, base,
+            note=f"lost {r['lost']}, bag {complete}; {r['published_per_s']:,.0f} msg/s published, "
+                 f"{r['recorded_per_s']:,.0f} msg/s written to the bag",
+        ))  # fmt: skip
+    return figures
 
 
 if __name__ == "__main__":
-    main()
+    print_table(main())

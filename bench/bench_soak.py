@@ -2,9 +2,10 @@
 
 Plant, controller and recorder run as the installed executables (separate processes, as on a
 lab machine); a parameter client in this process switches the law pd <-> lqr every
-``--switch-s``. Reported: messages lost (the recorder's tally against the publishers' sample
-indices), the plant's realtime accounting (samples, overruns, worst lateness), switches accepted,
-and each process's resident memory at the first switch (kernels loaded) and at the end.
+``--switch-s``. Figures: messages lost (the recorder's tally against the publishers' sample
+indices) against messages published, the plant's overruns against its samples (worst lateness in
+the note), switches accepted against requested, and each process's resident memory at the end
+against at the first switch (kernels loaded).
 
     python bench/bench_soak.py [--minutes 10] [--switch-s 10] [--rate-hz 1000] [--json]
 
@@ -27,6 +28,8 @@ from pathlib import Path
 from maglev_experiments.cli.up import executable
 from maglev_experiments.rig.param_client import ParamClient
 
+from figures import Figure, print_table
+
 
 def rss_mib(pid: int) -> float:
     for line in Path(f"/proc/{pid}/status").read_text().splitlines():
@@ -35,13 +38,13 @@ def rss_mib(pid: int) -> float:
     return float("nan")
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> list[Figure]:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--minutes", type=float, default=10.0, help="plant time = wall time to run, min")
     ap.add_argument("--switch-s", type=float, default=10.0, help="seconds between law switches")
     ap.add_argument("--rate-hz", type=float, default=1000.0, help="sample rate, Hz")
     ap.add_argument("--json", action="store_true", help="print the figures as JSON")
-    args = ap.parse_args(sys.argv[1:] if __name__ == "__main__" else [])
+    args = ap.parse_args(argv)
     os.environ.setdefault("ROS_DOMAIN_ID", str(random.Random(os.getpid()).randint(150, 199)))
     bag = Path(tempfile.mkdtemp(prefix="maglev-soak-")) / "bag"
     rig = ["--ros-args", "--log-level", "warn", "-p", "model:=ball_inoue", "-p", f"rate_hz:={args.rate_hz}"]
@@ -81,16 +84,16 @@ def main() -> None:
         outputs["plant"] = procs["plant"].stdout.read() if procs["plant"].stdout else ""
     finally:
         for name in ("controller", "recorder", "plant"):
-            p = procs.get(name)
-            if p is None:
+            proc = procs.get(name)
+            if proc is None:
                 continue
-            if p.poll() is None:
-                p.send_signal(signal.SIGINT)
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGINT)
             try:
-                p.wait(timeout=5)
+                proc.wait(timeout=5)
             except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
+                proc.kill()
+                proc.wait()
     recorder_out = procs["recorder"].stdout.read() if procs["recorder"].stdout else ""
     recording = json.loads(next(ln for ln in recorder_out.splitlines() if ln.startswith("{")))
     realtime = json.loads(next(ln for ln in outputs["plant"].splitlines() if ln.startswith("{")))["realtime"]
@@ -109,16 +112,26 @@ def main() -> None:
     }
     if args.json:
         print(json.dumps(figures, indent=2))
-        return
-    print(f"realtime soak, {args.minutes:g} min at {args.rate_hz:g} Hz, law switch every {args.switch_s:g} s")
-    print(f"  switches: {accepted} of {switches} accepted; plant exit {figures['plant_exit']}")
-    print(f"  samples {realtime['samples']}, overruns {realtime['overruns']} "
-          f"({realtime['overruns'] / max(realtime['samples'], 1):.2%}), worst lateness "
-          f"{realtime['max_lateness_s'] * 1e3:.2f} ms, holds rate: {realtime['holds_rate']}")
-    print(f"  recorder: lost {recording['lost']}; received {figures['received']}")
-    for name in rss_start:
-        print(f"  {name}: RSS {rss_start[name]:.1f} MiB -> {rss_end.get(name, float('nan')):.1f} MiB")
+    published = sum(a["received"] + a["missing"] for a in recording["topics"].values())
+    missing = f"missing {figures['missing']}" if figures["missing"] else "no topic missing a message"
+    run = f"{args.minutes:g} min at {args.rate_hz:g} Hz"
+    out = [
+        Figure("bench_soak", f"messages lost (recorder's tally), {run}", recording["lost"], "messages",
+               "messages published (received + missing, every recorded topic)", published, goal="= 0",
+               note=f"{missing}; bag {'complete' if recording['complete'] else 'INCOMPLETE'}"),
+        Figure("bench_soak", "plant overruns (samples late by more than a period)", realtime["overruns"], "samples",
+               "samples the plant ran", realtime["samples"],
+               note=f"worst lateness {realtime['max_lateness_s'] * 1e3:.2f} ms; holds rate: {realtime['holds_rate']}"),
+        Figure("bench_soak", "law switches accepted", accepted, "switches",
+               f"law switches requested (pd <-> lqr every {args.switch_s:g} s)", switches,
+               note=f"plant exit {figures['plant_exit']}"),
+    ]
+    out += [Figure("bench_soak", f"{name}: resident memory at the end", rss_end.get(name, float("nan")), "MiB",
+                   f"{name}: at the first switch (kernels loaded)", rss_start[name]) for name in rss_start]
+    return out
 
 
 if __name__ == "__main__":
-    main()
+    soak = main()
+    if "--json" not in sys.argv[1:]:
+        print_table(soak)

@@ -3,19 +3,22 @@
 Usage: ``python bench/bench_trials.py [n_trials]`` (default 40). Cases: ball_hata + lqr at 1 kHz,
 1.0 s per trial, and the plate (plate_hasegawa + lqr, Q = I, R = I, 0.18 mm plate flown with the
 0.3 mm design) at 1 kHz, 3.0 s per trial (half as many trials), every randomisation on.
-Prints trials/min of each scheduler (wall clock of
-``run_trials``, pool start-up included), the ratio to serial, and per worker process the time of
-its first trial (nominal design + compiling the trial loop) against the median of the others.
+Figures: trials/min of each pool (wall clock of
+``run_trials``, pool start-up included) against serial, with per worker process the time of its
+first trial (nominal design + compiling the trial loop) and the median of the others in the note.
 """
 
 from __future__ import annotations
 
+import argparse
 import statistics
-import sys
 import time
+from collections.abc import Sequence
 
 from maglev_experiments.simulation.trials import ImpulseSpec, LocalPoolScheduler, Randomisation, TrialSpec, run_trials
-from maglev_experiments.simulation.trials.run import run_trial
+from maglev_experiments.simulation.trials.run import TrialResult, run_trial
+
+from figures import Figure, print_table
 
 SPEC = TrialSpec(
     model="ball_hata", law="lqr", rate_hz=1000.0, duration_s=1.0,
@@ -41,42 +44,54 @@ def _quiet(*_: object) -> None:
     pass
 
 
-def _per_worker(results: tuple) -> None:
+def _per_worker(results: Sequence[TrialResult]) -> str:
+    """Per worker process: its first trial (nominal design + compiling the loop) and the median of the others."""
+    parts = []
     for pid in sorted({r.process_id for r in results}):
         mine = [r for r in results if r.process_id == pid]
-        first = sum(r.elapsed_s for r in mine if r.compiled_loop)
+        first = [r.elapsed_s for r in mine if r.compiled_loop]
         rest = [r.elapsed_s * 1e3 for r in mine if not r.compiled_loop]
-        print(f"      worker {pid}: {len(mine)} trials, compiling first trial {first:.2f} s, "
-              f"others median {statistics.median(rest) if rest else float('nan'):.1f} ms")
+        part = f"{len(mine)} trials"
+        if first:
+            part += f", first (compiling) {sum(first):.2f} s"
+        if rest:
+            part += f", {'others median' if first else 'median'} {statistics.median(rest):.1f} ms"
+        parts.append(part)
+    return "per worker: " + "; ".join(parts)
 
 
-def bench_case(label: str, spec: TrialSpec, n_trials: int) -> None:
+def bench_case(label: str, spec: TrialSpec, n_trials: int) -> list[Figure]:
     t0 = time.perf_counter()
     run_trial(spec, 10_000)  # design + compile in this process, outside the serial figure
     warm_s = time.perf_counter() - t0
     serial = run_trials(spec, n_trials, scheduler="serial", progress=_quiet)
-    rate = {"serial": 60.0 * n_trials / serial.wall_s}
-    print(f"{label}, {n_trials} trials of {spec.duration_s} s at {spec.rate_hz:.0f} Hz; "
-          f"first trial in this process (design + compile) {warm_s:.2f} s")
-    print(f"  serial                    {rate['serial']:9.0f} trials/min  ({serial.wall_s:.2f} s)")
+    serial_rate = 60.0 * n_trials / serial.wall_s
+    steady = statistics.median(r.elapsed_s for r in serial.results)
+    print(f"{label}, {n_trials} trials of {spec.duration_s} s at {spec.rate_hz:.0f} Hz; first trial in this "
+          f"process (design + compile) {warm_s:.2f} s; serial {serial_rate:.0f} trials/min ({serial.wall_s:.2f} s), "
+          f"steady state {steady * 1e3:.1f} ms/trial = {60.0 / steady:.0f} trials/min/core", flush=True)
+    baseline = "serial, the same trials in this process"
+    figures = []
     for method in ("spawn", "forkserver"):
         with LocalPoolScheduler(workers=2, start_method=method) as scheduler:
             for run_label in ("cold", "warm"):  # warm: the same open pool, loops already compiled
                 pool = run_trials(spec, n_trials, scheduler=scheduler, progress=_quiet)
                 assert pool.results == serial.results, "the pool must reproduce the serial results"
-                rate[method] = 60.0 * n_trials / pool.wall_s
-                print(f"  local(2, {method:10s}) {run_label} {rate[method]:9.0f} trials/min  "
-                      f"({pool.wall_s:.2f} s)  "
-                      f"x{rate[method] / rate['serial']:.2f} vs serial")
-                _per_worker(pool.results)
-    steady = statistics.median(r.elapsed_s for r in serial.results)
-    print(f"  serial steady state {steady * 1e3:.1f} ms/trial = {60.0 / steady:.0f} trials/min/core")
+                figures.append(Figure(
+                    "bench_trials", f"{label}, local pool (2 workers, {method}), {run_label}",
+                    60.0 * n_trials / pool.wall_s, "trials/min", baseline, serial_rate,
+                    note=f"{n_trials} trials; " + _per_worker(pool.results),
+                ))  # fmt: skip
+    return figures
 
 
-def main(n_trials: int = 40) -> None:
-    bench_case("ball_hata+lqr", SPEC, n_trials)
-    bench_case("plate_hasegawa+lqr (0.18 mm plate, 0.3 mm design)", PLATE_SPEC, max(2, n_trials // 2))
+def main(argv: list[str] | None = None) -> list[Figure]:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("n_trials", type=int, nargs="?", default=40, help="ball trials (the plate: half as many)")
+    args = parser.parse_args(argv)
+    return [*bench_case("ball_hata+lqr", SPEC, args.n_trials),
+            *bench_case("plate_hasegawa+lqr (0.18 mm plate, 0.3 mm design)", PLATE_SPEC, max(2, args.n_trials // 2))]
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 40)
+    print_table(main())
