@@ -87,6 +87,67 @@ def bare_lockstep(seconds: float, *, in_cpp: bool = True, float64: bool = False)
     return rate
 
 
+def bare_echo(seconds: float) -> None:
+    """The "controller" half of :func:`bare_two_processes`, in a process of its own: answer every
+    GapMeasurement on ``bare_gap`` with a CoilCommand on ``bare_command``, spun in C++, for ``seconds``."""
+    from maglev_interfaces.msg import CoilCommand, GapMeasurement
+    from rclpy.task import Future
+
+    ctx = Context()
+    rclpy.init(context=ctx)
+    node = rclpy.create_node("bare_echo", context=ctx)
+    pub = node.create_publisher(CoilCommand, "bare_command", DATA_QOS)
+    node.create_subscription(GapMeasurement, "bare_gap",
+                             lambda msg: pub.publish(CoilCommand(sample_index=msg.sample_index, value=[0.0])), DATA_QOS)
+    ex = make_executor(ctx)
+    ex.add_node(node)
+    spin_until(ex, lambda: False, timeout_s=seconds, wake=Future())
+    ex.shutdown()
+    ctx.try_shutdown()
+
+
+def bare_two_processes(seconds: float) -> float:
+    """Steps/s of the bare lock-step loop with its two halves in two processes: what rclpy and Fast DDS
+    alone cost per sample across processes (the ceiling of every two-process row)."""
+    import sys
+
+    from maglev_interfaces.msg import CoilCommand, GapMeasurement
+    from rclpy.task import Future
+
+    echo = subprocess.Popen([sys.executable, __file__, "--bare-echo", f"{seconds + 30:g}"])
+    ctx = Context()
+    rclpy.init(context=ctx)
+    try:
+        node = rclpy.create_node("bare_plant_alone", context=ctx)
+        pub = node.create_publisher(GapMeasurement, "bare_gap", DATA_QOS)
+        steps, finished, t_end = [0], Future[bool](), [float("inf")]
+
+        def on_command(msg: Any) -> None:
+            steps[0] += 1
+            if time.perf_counter() >= t_end[0]:
+                finished.set_result(True)
+                return
+            pub.publish(GapMeasurement(sample_index=msg.sample_index + 1, gap_m=[0.005], in_range=[True]))
+
+        node.create_subscription(CoilCommand, "bare_command", on_command, DATA_QOS)
+        ex = make_executor(ctx)
+        ex.add_node(node)
+        spin_until(ex, lambda: pub.get_subscription_count() > 0 and node.count_publishers("bare_command") > 0,
+                   timeout_s=30)
+        spin_until(ex, lambda: False, timeout_s=0.5)  # both halves matched both ways
+        t0 = time.perf_counter()
+        t_end[0] = t0 + seconds
+        pub.publish(GapMeasurement(sample_index=0, gap_m=[0.005], in_range=[True]))
+        spin_until(ex, finished.done, timeout_s=seconds + 10, wake=finished)
+        rate = steps[0] / (time.perf_counter() - t0)
+        ex.shutdown()
+    finally:
+        ctx.try_shutdown()
+        echo.terminate()
+        echo.wait(timeout=10)
+    return rate
+
+
 def in_process(seconds: float, publish_state: bool, model: str = "ball_inoue", controller: str = "pd",
                settings: dict[str, float | str] | None = None) -> float:
     run = run_graph(GraphOptions(model=model, controller=controller, duration_s=seconds, rate_hz=RATE_HZ,
@@ -141,8 +202,8 @@ def ros_free(seconds: float) -> tuple[float, float]:
     model = load_model("ball_inoue")
     ctrl = design(model, "pd", RATE_HZ)
     t0 = time.perf_counter()
-    run_loop(model, ctrl, rate_hz=RATE_HZ, duration_s=min(seconds, 2.0))
-    python_rate = min(seconds, 2.0) * RATE_HZ / (time.perf_counter() - t0)
+    run_loop(model, ctrl, rate_hz=RATE_HZ, duration_s=2.0)
+    python_rate = 2.0 * RATE_HZ / (time.perf_counter() - t0)
     loop = compile_loop(model, ctrl)
     loop.run(RATE_HZ, 1.0)  # compile
     n_s = 100.0
@@ -169,15 +230,22 @@ BASELINE = "bare lock-step loop, message objects"
 
 def main(argv: list[str] | None = None) -> list[Figure]:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--seconds", type=float, default=3.0, help="simulated seconds per graph measurement")
+    # 30 s of plant time (about 3 s of wall time in one process): the graph's own discovery and matching
+    # (0.3-0.5 s, inside a run's wall time) is then a tenth of the figure, as in `maglev up --duration 30`.
+    parser.add_argument("--seconds", type=float, default=30.0, help="simulated seconds per graph measurement")
+    parser.add_argument("--bare-echo", type=float, default=None, help=argparse.SUPPRESS)  # (a half's process)
     args, _ = parser.parse_known_args(argv)
+    if args.bare_echo is not None:
+        bare_echo(args.bare_echo)
+        return []
     ceiling = bare_lockstep(2.0, in_cpp=True)
     rows = [("bare lock-step loop, message objects, spin_once", bare_lockstep(2.0, in_cpp=False)),
-            ("bare lock-step loop, std_msgs/Float64", bare_lockstep(2.0, float64=True))]
+            ("bare lock-step loop, std_msgs/Float64", bare_lockstep(2.0, float64=True)),
+            ("bare lock-step loop, message objects, two processes", bare_two_processes(2.0))]
     rows.append(("lock-step, one process, all topics", in_process(args.seconds, True)))
     rows.append(("lock-step, one process, no plant_state", in_process(args.seconds, False)))
     rows.append(("lock-step, plant + controller in two processes", cross_process(args.seconds)))
-    rows.append(("maglev up --processes separate (start-up included)", up_separate(max(args.seconds, 20.0))))
+    rows.append(("maglev up --processes separate (start-up included)", up_separate(args.seconds)))
     rows.extend(plate_rows(args.seconds))
     py_rate, c_rate = ros_free(args.seconds)
     rows.append(("ROS-free runner, Python loop (same cores as nodes)", py_rate))
@@ -187,4 +255,6 @@ def main(argv: list[str] | None = None) -> list[Figure]:
 
 
 if __name__ == "__main__":
-    print_table(main())
+    shown = main()
+    if shown:
+        print_table(shown)

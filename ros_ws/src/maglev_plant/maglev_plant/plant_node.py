@@ -81,9 +81,11 @@ FLUSH_ON_EXIT_S = 0.3
 DIAGNOSTICS_PERIOD_S = 1.0
 _NO_EVENT = PlantEventKind.NONE  # (an enum member looked up on its class costs a Python call)
 
-#: A realtime timer fires at the sample rate up to this rate; above it, it fires at this rate and
-#: computes every due sample per callback (a 20 kHz timer would cost more than the samples).
-MAX_TIMER_RATE_HZ = 2000.0
+#: A realtime timer fires at the sample rate up to this rate (above it, at this rate, computing every
+#: due sample per callback). At the sample rate each sample starts within the timer's latency of its
+#: due time; a slower timer made every sample of a 5 kHz rig start up to 2.5 periods late by design
+#: (a 2 kHz cap: 89 % overruns at 5 kHz, 41 % with the timer at the rate, beside a test suite).
+MAX_TIMER_RATE_HZ = 20000.0
 
 
 def time_of_ns(stamp_ns: int) -> Time:

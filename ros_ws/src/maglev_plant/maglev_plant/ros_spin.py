@@ -8,9 +8,12 @@ process's own handler back after building one (:mod:`maglev_plant.process`).
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import sys
+import threading
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from typing import Any, NoReturn
 
 import rclpy
@@ -35,6 +38,24 @@ def make_executor(context: Context | None = None) -> Executor:
     return executor
 
 
+@contextlib.contextmanager
+def frozen_heap() -> Iterator[None]:
+    """While spinning, the objects alive at the start are out of the garbage collector's reach.
+
+    Entered once the nodes are built: ``gc.collect()`` then ``gc.freeze()``, so a full collection
+    walks what the run allocates, not the ~70,000 objects the imports and nodes left (one full
+    collection of those takes 34 ms here: 170 samples of a 5 kHz realtime loop started late). On
+    exit ``gc.unfreeze()``, so a process that runs graph after graph (tests, a reproduction's
+    flights) still collects what an earlier one left.
+    """
+    gc.collect()
+    gc.freeze()
+    try:
+        yield
+    finally:
+        gc.unfreeze()
+
+
 def spin_until(
     executor: Executor,
     done: Callable[[], bool],
@@ -55,13 +76,19 @@ def spin_until(
     ``spin_once`` costs about a fifth of a lock-step sample) and comes back to Python when ``wake``
     is done, when a stop is requested (the signal handler completes the future the C++ loop waits
     on) or when no event came for :data:`SPIN_SLICE_S` -- not after a slice of busy spinning: the
-    C++ loop looks at its timeout only while it waits. So ``done()`` and the deadline are looked at
-    then; give ``wake`` only where they cannot turn true unseen. Without it, one ``spin_once`` an event.
+    C++ loop looks at its timeout only while it waits. So ``done()`` is looked at then: give
+    ``wake`` only where it cannot turn true unseen. ``timeout_s`` holds while busy too (a timer
+    thread completes the future the C++ loop waits on). Without ``wake``, one ``spin_once`` an event.
     """
     deadline = None if timeout_s is None else time.monotonic() + timeout_s
     context = executor.context
     stop = process.current() if until_stop else None
     woken = _woken_by(wake, stop) if wake is not None else None
+    alarm = None
+    if woken is not None and timeout_s is not None:  # the C++ loop would not look at the deadline while busy
+        alarm = threading.Timer(max(timeout_s, 0.0), woken.wake)  # (Future.set_result is thread-safe)
+        alarm.daemon = True
+        alarm.start()
     try:
         while context.ok() and not done():
             if stop is not None and stop.requested:
@@ -74,6 +101,8 @@ def spin_until(
                 executor.spin_once(timeout_sec=SPIN_SLICE_S)
         return done()
     finally:
+        if alarm is not None:
+            alarm.cancel()
         if woken is not None and stop is not None:
             stop.remove_on_stop(woken.wake)
 
@@ -188,7 +217,8 @@ def run_node_process(
             wake = next((f for f in (getattr(n, "finished_future", None) for n in nodes) if isinstance(f, Future)),
                         Future())
             try:
-                spin_until(executor, lambda: stop.requested or done(), wake=wake)
+                with frozen_heap():
+                    spin_until(executor, lambda: stop.requested or done(), wake=wake)
             except (KeyboardInterrupt, ExternalShutdownException):
                 pass
             stop.arm_watchdog()  # a stop of our own (done) is bounded too

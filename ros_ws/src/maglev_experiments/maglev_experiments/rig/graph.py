@@ -23,7 +23,7 @@ from maglev_plant import process
 from maglev_plant.errors import ParameterError
 from maglev_plant.graph_contract import GAP, subscription
 from maglev_plant.plant_node import PlantNode
-from maglev_plant.ros_spin import close_graph, make_executor, spin_until
+from maglev_plant.ros_spin import close_graph, frozen_heap, make_executor, spin_until
 
 IN_PROCESS_PEER_TIMEOUT_S = 1e9
 
@@ -201,7 +201,8 @@ def _run_graph(
             plant.on_sample = after_sample
             after_sample(plant.sim.index)  # a switch at t = 0 and the first progress line
         started = time.perf_counter()
-        spin_until(executor, lambda: plant.finished, timeout_s=None, wake=plant.finished_future)
+        with frozen_heap():
+            spin_until(executor, lambda: plant.finished, timeout_s=None, wake=plant.finished_future)
         # Drain the last messages so every published sample reaches the trace.
         end = time.perf_counter()
         spin_until(executor, lambda: trace is None or bool(trace.index and trace.index[-1] == plant.sim.index),

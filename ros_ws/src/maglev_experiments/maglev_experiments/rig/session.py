@@ -323,7 +323,7 @@ def _run_goal(
         raise _goal_rejected(node, executor, protocol, params_json)
     result_future = handle.get_result_async()
     try:
-        if not spin_until(executor, result_future.done, timeout_s=opts.timeout_s):
+        if not spin_until(executor, result_future.done, timeout_s=opts.timeout_s, wake=result_future):
             raise KeyboardInterrupt
     except KeyboardInterrupt:  # Ctrl-C, SIGTERM or the wall-time limit: cancel, keep what was recorded
         cancel = handle.cancel_goal_async()
