@@ -83,7 +83,7 @@ def run(out_dir: Path, *, flights: bool = True) -> dict[str, Any]:
     """Run the reproduction into ``out_dir``; returns the report's summary (JSON-able).
 
     ``flights=False`` skips the plant-node flights (the design and analysis take about a minute,
-    the four flights about four more).
+    the four flights, at 10 kHz with every topic recorded, about fifteen more here).
     """
     from maglev_control.robust import (
         DGKOptions,
