@@ -18,6 +18,7 @@ import argparse
 import json
 import os
 import random
+import shutil
 import signal
 import subprocess
 import sys
@@ -44,6 +45,7 @@ def main(argv: list[str] | None = None) -> list[Figure]:
     ap.add_argument("--switch-s", type=float, default=10.0, help="seconds between law switches")
     ap.add_argument("--rate-hz", type=float, default=1000.0, help="sample rate, Hz")
     ap.add_argument("--json", action="store_true", help="print the figures as JSON")
+    ap.add_argument("--keep-bag", action="store_true", help="keep the bag (about 380 MB for 10 min; else removed)")
     args = ap.parse_args(argv)
     os.environ.setdefault("ROS_DOMAIN_ID", str(random.Random(os.getpid()).randint(150, 199)))
     bag = Path(tempfile.mkdtemp(prefix="maglev-soak-")) / "bag"
@@ -94,6 +96,10 @@ def main(argv: list[str] | None = None) -> list[Figure]:
             except subprocess.TimeoutExpired:
                 proc.kill()
                 proc.wait()
+        if args.keep_bag:
+            print(f"bag kept in {bag}", file=sys.stderr)
+        else:  # the figures come from the processes' own reports, not from the bag
+            shutil.rmtree(bag.parent, ignore_errors=True)
     recorder_out = procs["recorder"].stdout.read() if procs["recorder"].stdout else ""
     recording = json.loads(next(ln for ln in recorder_out.splitlines() if ln.startswith("{")))
     realtime = json.loads(next(ln for ln in outputs["plant"].splitlines() if ln.startswith("{")))["realtime"]
