@@ -112,6 +112,31 @@ def test_state_decimation_thins_plant_state_and_clock_only(ros_context) -> None:
     assert seen["clock_ms"] and all(ms % 10 == 0 for ms in seen["clock_ms"]) and seen["clock_ms"][-1] == 200
 
 
+def test_a_stalled_plant_resends_the_controllers_inputs_only(ros_context) -> None:
+    """Alone in lock-step the plant re-sends sample 0 every 0.25 s: gap and coil_current again, but
+    plant_state and /clock once (a repeat would reach a recorder twice; the soak caught one)."""
+    plant = PlantNode(context=ros_context)
+    probe = rclpy.create_node("resend_probe", context=ros_context)
+    heard: dict[str, list[int]] = {"gap": [], "state": [], "clock": []}
+    probe.create_subscription(GapMeasurement, "gap", lambda m: heard["gap"].append(m.sample_index), DATA_QOS)
+    subscription(probe, PLANT_STATE, lambda m: heard["state"].append(m.sample_index))
+    subscription(probe, CLOCK, lambda m: heard["clock"].append(m.clock.nanosec))
+    ex = make_executor(ros_context)
+    ex.add_node(plant)
+    ex.add_node(probe)
+    try:
+        # Matched first (the first publication may go out before the probe matched), then two re-sends.
+        assert spin_until(ex, lambda: len(heard["gap"]) >= 1, timeout_s=10)
+        n_gap = len(heard["gap"])
+        assert spin_until(ex, lambda: len(heard["gap"]) >= n_gap + 2, timeout_s=10)
+        assert set(heard["gap"]) == {0}
+        assert len(heard["state"]) <= 1 and len(heard["clock"]) <= 1
+    finally:
+        ex.shutdown()
+        probe.destroy_node()
+        plant.destroy_node()
+
+
 def test_state_decimation_below_one_is_refused(ros_context) -> None:
     with pytest.raises(MaglevPlantError, match="state_decimation"):
         PlantNode(context=ros_context, parameter_overrides=[Parameter("state_decimation", value=0)])

@@ -290,7 +290,7 @@ class PlantNode(Node):
         if self.finished:
             return
         if self._last_progress_index == self.sim.index:
-            self._publish(self.sim.sample())
+            self._publish(self.sim.sample(), resend=True)
             silent_s = 0.0 if self._waiting_since_s is None else time.monotonic() - self._waiting_since_s
             peer_starting = self._pending_command is not None and not self._force_heard
             if (not self._peer_silent and not peer_starting and self._waiting_since_s is not None
@@ -341,10 +341,12 @@ class PlantNode(Node):
             self.on_sample(self.sim.index)
 
     # -- outputs -------------------------------------------------------------------
-    def _publish(self, s: Sample) -> None:
+    def _publish(self, s: Sample, *, resend: bool = False) -> None:
+        """The sample's topics; a ``resend`` (lock-step, stalled) repeats only the controller's inputs:
+        plant_state and /clock went out with the sample, and a repeat would reach a recorder twice."""
         header = (sample_stamp_ns(s.index, self.sim.rate_hz), "")
         send = self.unpublished.publish
-        truth_due = self.state_decimation == 1 or s.index % self.state_decimation == 0
+        truth_due = not resend and (self.state_decimation == 1 or s.index % self.state_decimation == 0)
         if self.publish_clock and truth_due:
             send(self.pub_clock, CLOCK.wire.encode_values((header[0],)))
         if self.publish_state and truth_due:
