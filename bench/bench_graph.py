@@ -8,6 +8,8 @@ Usage: python bench/bench_graph.py [--seconds S]
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import subprocess
 import time
 from typing import Any
@@ -87,12 +89,24 @@ def bare_lockstep(seconds: float, *, in_cpp: bool = True, float64: bool = False)
     return rate
 
 
-def bare_echo(seconds: float) -> None:
+def pin(cpus: set[int] | None) -> None:
+    """Run this process (and every thread it starts from now on) on ``cpus`` only (None: leave it)."""
+    if cpus is not None:
+        os.sched_setaffinity(0, cpus)
+
+
+def cpu_set(text: str | None) -> set[int] | None:
+    """``"0,1"`` -> {0, 1}; None or "" -> None."""
+    return {int(c) for c in text.split(",")} if text else None
+
+
+def bare_echo(seconds: float, cpus: set[int] | None = None) -> None:
     """The "controller" half of :func:`bare_two_processes`, in a process of its own: answer every
     GapMeasurement on ``bare_gap`` with a CoilCommand on ``bare_command``, spun in C++, for ``seconds``."""
     from maglev_interfaces.msg import CoilCommand, GapMeasurement
     from rclpy.task import Future
 
+    pin(cpus)
     ctx = Context()
     rclpy.init(context=ctx)
     node = rclpy.create_node("bare_echo", context=ctx)
@@ -106,15 +120,18 @@ def bare_echo(seconds: float) -> None:
     ctx.try_shutdown()
 
 
-def bare_two_processes(seconds: float) -> float:
+def bare_two_processes(seconds: float, cpus: set[int] | None = None, echo_cpus: set[int] | None = None) -> float:
     """Steps/s of the bare lock-step loop with its two halves in two processes: what rclpy and Fast DDS
-    alone cost per sample across processes (the ceiling of every two-process row)."""
+    alone cost per sample across processes (the ceiling of every two-process row). ``cpus`` /
+    ``echo_cpus``: the CPUs each half runs on (None: any); the environment (Fast DDS's) is inherited."""
     import sys
 
     from maglev_interfaces.msg import CoilCommand, GapMeasurement
     from rclpy.task import Future
 
-    echo = subprocess.Popen([sys.executable, __file__, "--bare-echo", f"{seconds + 30:g}"])
+    pin(cpus)
+    echo_pin = ["--cpus", ",".join(map(str, sorted(echo_cpus)))] if echo_cpus else []
+    echo = subprocess.Popen([sys.executable, __file__, "--bare-echo", f"{seconds + 30:g}", *echo_pin])
     ctx = Context()
     rclpy.init(context=ctx)
     try:
@@ -174,10 +191,13 @@ def plate_rows(seconds: float) -> list[tuple[str, float]]:
     return rows
 
 
-def cross_process(seconds: float) -> float:
-    """Plant here, controller in its own process (the installed executable)."""
+def cross_process(seconds: float, cpus: set[int] | None = None, controller_cpus: set[int] | None = None) -> float:
+    """Plant here, controller in its own process (the installed executable); ``cpus`` /
+    ``controller_cpus``: the CPUs each runs on (None: any)."""
+    pin(cpus)
     ctrl = subprocess.Popen([executable("maglev_control", "controller"), "--ros-args", "-p", f"rate_hz:={RATE_HZ}",
-                             "--log-level", "warn"])
+                             "--log-level", "warn"],
+                            preexec_fn=None if controller_cpus is None else lambda: pin(controller_cpus))
     ctx = Context()
     rclpy.init(context=ctx)
     try:
@@ -215,7 +235,6 @@ def ros_free(seconds: float) -> tuple[float, float]:
 
 def up_separate(seconds: float) -> float:
     """Samples per wall second of ``maglev up --processes separate``, start-up included (what a user waits)."""
-    import json
     import sys
 
     out = subprocess.run([sys.executable, "-m", "maglev_experiments.cli.main", "up", "--processes", "separate",
@@ -234,9 +253,22 @@ def main(argv: list[str] | None = None) -> list[Figure]:
     # (0.3-0.5 s, inside a run's wall time) is then a tenth of the figure, as in `maglev up --duration 30`.
     parser.add_argument("--seconds", type=float, default=30.0, help="simulated seconds per graph measurement")
     parser.add_argument("--bare-echo", type=float, default=None, help=argparse.SUPPRESS)  # (a half's process)
+    parser.add_argument("--bare-two", type=float, default=None,
+                        help="only the bare two-process loop for this many seconds; print its steps/s as JSON")
+    parser.add_argument("--cpus", default=None, help="with --bare-two / --bare-echo: run on these CPUs (0,1)")
+    parser.add_argument("--echo-cpus", default=None, help="with --bare-two / --cross: the other process's CPUs")
+    parser.add_argument("--cross", type=float, default=None,
+                        help="only plant + controller in two processes for this many plant seconds; print JSON")
     args, _ = parser.parse_known_args(argv)
     if args.bare_echo is not None:
-        bare_echo(args.bare_echo)
+        bare_echo(args.bare_echo, cpu_set(args.cpus))
+        return []
+    if args.cross is not None:
+        print(json.dumps({"steps_per_s": cross_process(args.cross, cpu_set(args.cpus), cpu_set(args.echo_cpus))}))
+        return []
+    if args.bare_two is not None:
+        print(json.dumps({"steps_per_s": bare_two_processes(args.bare_two, cpu_set(args.cpus),
+                                                            cpu_set(args.echo_cpus))}))
         return []
     ceiling = bare_lockstep(2.0, in_cpp=True)
     rows = [("bare lock-step loop, message objects, spin_once", bare_lockstep(2.0, in_cpp=False)),

@@ -46,14 +46,17 @@ def bare_timer(rate_hz: float, seconds: float) -> dict[str, float]:
     served: set[int] = set()
     ticks = [0]
     t0 = [math.nan]
+    last, worst_gap = [math.nan], [0.0]
 
     def tick() -> None:
         now = time.monotonic()
         if math.isnan(t0[0]):
-            t0[0] = now
+            t0[0] = last[0] = now
             return
         ticks[0] += 1
         served.add(math.floor((now - t0[0]) * rate_hz))
+        worst_gap[0] = max(worst_gap[0], now - last[0])
+        last[0] = now
 
     node.create_timer(1.0 / rate_hz, tick)
     never = Future()
@@ -64,7 +67,7 @@ def bare_timer(rate_hz: float, seconds: float) -> dict[str, float]:
     executor.shutdown()
     node.destroy_node()
     context.try_shutdown()
-    return {"slots": slots, "on_time": len(served - {0}), "ticks": ticks[0]}
+    return {"slots": slots, "on_time": len(served - {0}), "ticks": ticks[0], "worst_gap_s": worst_gap[0]}
 
 
 def run(command: list[str], timeout_s: float) -> dict[str, Any]:
@@ -98,7 +101,8 @@ def main(argv: list[str] | None = None) -> list[Figure]:
             100.0 * bare["on_time"] / bare["slots"], goal=GOALS.get(rate, ""),
             note=(f"late {100.0 * late:.2f} % ({rt['overruns']:,} of {rt['samples']:,}), worst "
                   f"{rt['max_lateness_s'] * 1e3:.1f} ms, {rt['achieved_rate_hz']:,.0f} samples/s in the last "
-                  f"second, holds_rate {rt['holds_rate']}; faulted {rig['faulted']}"),
+                  f"second, holds_rate {rt['holds_rate']}; faulted {rig['faulted']}; the bare timer's longest "
+                  f"gap between ticks {bare['worst_gap_s'] * 1e3:.1f} ms"),
         ))
     return figures
 

@@ -1,11 +1,12 @@
 """Recording throughput: messages/s the recorder writes with nothing lost, against the graph's own rate.
 
-Same run, three ways, each the lock-step graph (plant, controller, experiment node on a harmonic
-goal) in this process: without a recorder; with the recorder node in the same executor; with the
-recorder in its own process. Figures: samples/s, messages/s published by the graph (7 per sample:
-gap, coil_current, plant_state, /clock, coil_command, controller_status, force) and written to the
-bag, messages lost by the accounting; each recorder's samples/s is a figure against the graph
-without a recorder, the rest goes in its note.
+Same run, four ways, each the lock-step graph (plant, controller, experiment node on a harmonic
+goal) in this process: without a recorder; with the recorder node in the same executor, taking the
+graph's per-sample topics from their publishers (``maglev_plant.local_delivery``, its default there)
+and with that off (everything through DDS); with the recorder in its own process. Figures:
+samples/s, messages/s published by the graph (7 per sample: gap, coil_current, plant_state, /clock,
+coil_command, controller_status, force) and written to the bag, messages lost by the accounting;
+each recorder's samples/s is a figure against the graph without a recorder, the rest goes in its note.
 Usage: python bench/bench_recording.py [--seconds S]
 """
 
@@ -41,7 +42,8 @@ MESSAGES_PER_SAMPLE = 7
 
 
 def run(seconds: float, recorder: str, bag: Path) -> dict[str, Any]:
-    """One lock-step run of ``seconds`` plant time; ``recorder``: none | inprocess | process."""
+    """One lock-step run of ``seconds`` plant time; ``recorder``: none | inprocess (in-process delivery)
+    | inprocess_dds (the same node, every topic through DDS) | process."""
     proc = None
     if recorder == "process":
         env = {**os.environ, "ROS_DOMAIN_ID": str(DOMAIN_ID)}
@@ -67,7 +69,9 @@ def run(seconds: float, recorder: str, bag: Path) -> dict[str, Any]:
     plant, ctrl = build_rig(GraphOptions(rate_hz=RATE_HZ), ctx, wait_for_force=True, duration_s=0.0)
     exp = ExperimentNode(context=ctx, parameter_overrides=[Parameter("hold_when_idle", value=True)])
     nodes = [plant, ctrl, exp]
-    rec = RecorderNode(bag_dir=bag, context=ctx) if recorder == "inprocess" else None
+    local = [Parameter("local_delivery", value=recorder == "inprocess")]
+    in_process = recorder.startswith("inprocess")
+    rec = RecorderNode(bag_dir=bag, context=ctx, parameter_overrides=local) if in_process else None
     if rec is not None:
         nodes.append(rec)
     ex = make_executor(ctx)
@@ -122,7 +126,10 @@ def run(seconds: float, recorder: str, bag: Path) -> dict[str, Any]:
 
 
 NO_RECORDER = "lock-step graph without a recorder"
-LABELS = {"inprocess": "graph + recorder in the same executor", "process": "graph + recorder in its own process"}
+LABELS = {"inprocess": "graph + recorder in the same process (in-process delivery)",
+          "inprocess_dds": "graph + recorder in the same process, through DDS (local_delivery off)",
+          "process": "graph + recorder in its own process"}
+GOALS = {"inprocess": ">= 0.6"}
 
 
 def main(argv: list[str] | None = None) -> list[Figure]:
@@ -131,7 +138,7 @@ def main(argv: list[str] | None = None) -> list[Figure]:
     args, _ = parser.parse_known_args(argv)
     scratch = Path(tempfile.mkdtemp(prefix="maglev_bench_rec_"))
     try:
-        runs = {mode: run(args.seconds, mode, scratch / mode) for mode in ("none", "inprocess", "process")}
+        runs = {mode: run(args.seconds, mode, scratch / mode) for mode in ("none", *LABELS)}
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
     base = runs["none"]["samples_per_s"]
@@ -140,7 +147,7 @@ def main(argv: list[str] | None = None) -> list[Figure]:
         r = runs[mode]
         complete = "complete" if r["complete"] else "INCOMPLETE"
         figures.append(Figure(
-            "bench_recording", label, r["samples_per_s"], "samples/s", NO_RECORDER, base,
+            "bench_recording", label, r["samples_per_s"], "samples/s", NO_RECORDER, base, goal=GOALS.get(mode, ""),
             note=f"lost {r['lost']}, bag {complete}; {r['published_per_s']:,.0f} msg/s published, "
                  f"{r['recorded_per_s']:,.0f} msg/s written to the bag",
         ))  # fmt: skip

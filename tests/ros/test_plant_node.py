@@ -137,6 +137,38 @@ def test_a_stalled_plant_resends_the_controllers_inputs_only(ros_context) -> Non
         plant.destroy_node()
 
 
+def test_saturation_is_an_event_when_a_channel_begins_to_clip(ros_context) -> None:
+    """Twenty samples in lock-step, commands far above the coil's limit on samples 0-9 and 15-19: two
+    SATURATION events (one a clipping episode), not fifteen (a ball held at the magnet clips every
+    sample: an event per sample flooded plant_events and made a realtime plant late)."""
+    plant = PlantNode(context=ros_context, parameter_overrides=[Parameter("duration_s", value=0.02)])
+    probe = rclpy.create_node("saturation_probe", context=ros_context)
+    events: list[PlantEvent] = []
+    subscription(probe, PLANT_EVENTS, events.append)
+    pub = probe.create_publisher(CoilCommand, "coil_command", DATA_QOS)
+    i0 = float(plant.sim.command_eq[0])
+
+    def answer(msg: GapMeasurement) -> None:
+        clipped = msg.sample_index < 10 or msg.sample_index >= 15
+        pub.publish(CoilCommand(sample_index=msg.sample_index, mode=CoilCommand.MODE_CURRENT,
+                                value=[1e4 if clipped else i0]))
+
+    probe.create_subscription(GapMeasurement, "gap", answer, DATA_QOS)
+    ex = make_executor(ros_context)
+    ex.add_node(plant)
+    ex.add_node(probe)
+    try:
+        assert spin_until(ex, lambda: plant.finished, timeout_s=20)
+        assert spin_until(ex, lambda: len([e for e in events if e.kind == PlantEvent.SATURATION]) >= 2, timeout_s=5)
+        spin_until(ex, lambda: False, timeout_s=0.3)  # nothing more comes
+        saturation = [e for e in events if e.kind == PlantEvent.SATURATION]
+        assert [(e.sample_index, e.channel) for e in saturation] == [(1, 0), (16, 0)]
+    finally:
+        ex.shutdown()
+        probe.destroy_node()
+        plant.destroy_node()
+
+
 def test_state_decimation_below_one_is_refused(ros_context) -> None:
     with pytest.raises(MaglevPlantError, match="state_decimation"):
         PlantNode(context=ros_context, parameter_overrides=[Parameter("state_decimation", value=0)])

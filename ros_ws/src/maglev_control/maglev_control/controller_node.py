@@ -250,7 +250,7 @@ class ControllerNode(Node):
         if self._gap is not None:
             n = len(self._gap.gap_m)
             command = [] if self._last_command is None else self._last_command.tolist()
-            self.pub_status.publish(CONTROLLER_STATUS.wire.encode_values(
+            self.unpublished.publish(self.pub_status, CONTROLLER_STATUS.wire.encode_values(
                 (self._gap.header, self._gap.sample_index, self.runtime_law, [False] * len(command), command,
                  [0.0] * n, text)))
 

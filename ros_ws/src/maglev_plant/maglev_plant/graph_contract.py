@@ -33,6 +33,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
+from maglev_plant.local_delivery import local_delivery
 from maglev_plant.wire import WireCodec, fields_of, msgtype_of
 
 #: Per-sample data. Reliable with a deep history: a subscriber that stalls (a recorder process
@@ -127,9 +128,12 @@ class Unpublished:
     def __init__(self, node: Node) -> None:
         self._logger = node.get_logger()
         self.count = 0
+        self._listeners = local_delivery(node.context).listeners  # (live: a recorder may listen later)
+        self._topic_of: dict[Any, str] = {}  # publisher -> resolved name (`topic_name` is a C call)
 
     def publish(self, pub: Any, data: bytes) -> bool:
         """Publish the serialized message ``data`` on ``pub``; False (counted, logged) if DDS refused it.
+        Once DDS took it, listeners of this process get it too (:mod:`maglev_plant.local_delivery`).
 
         Straight to rclpy's C++ publisher (``pub.handle``): ``Publisher.publish`` spends about 2 us of
         Python per message on a context manager and two type checks, a third of what the write costs
@@ -138,18 +142,28 @@ class Unpublished:
         """
         try:
             pub.handle.publish_raw(data)
-            return True
         except _rclpy.RCLError as exc:
             self.count += 1
             if self.count == 1 or self.count % self.LOG_EVERY == 0:
                 self._logger.warning(f"{self.count} message(s) not published on {pub.topic_name}: {exc} "
                                      "(a subscriber does not keep up)")
             return False
+        if self._listeners:
+            topic = self._topic_of.get(pub)
+            if topic is None:
+                topic = self._topic_of[pub] = pub.topic_name
+            for listener in self._listeners.get(topic, ()):
+                listener(data)
+        return True
 
 
 def publisher(node: Node, topic: Topic, qos: QoSProfile | None = None) -> Any:
-    """``node``'s publisher of ``topic`` with the contract's QoS (or ``qos``)."""
-    return node.create_publisher(topic.msg_type, topic.name, qos or topic.qos)
+    """``node``'s publisher of ``topic`` with the contract's QoS (or ``qos``). A per-sample topic's
+    publisher is registered for in-process delivery (send on it through :class:`Unpublished`)."""
+    pub: Any = node.create_publisher(topic.msg_type, topic.name, qos or topic.qos)
+    if isinstance(topic, SampleTopic):
+        local_delivery(node.context).add_publisher(pub.topic_name, (node.get_namespace(), node.get_name()))
+    return pub
 
 
 def subscription(node: Node, topic: Topic, callback: Callable[[Any], None], qos: QoSProfile | None = None,

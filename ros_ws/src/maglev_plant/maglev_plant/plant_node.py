@@ -142,6 +142,11 @@ class PlantNode(Node):
         self._state_names = list(model.state_names)
         self._held_command = self.sim.command_eq.copy()
         self._force = _HeldForce()
+        # Channels whose last command was clipped: SATURATION is an event when a channel *begins* to
+        # clip, not on every clipped sample (a ball held at the magnet clips every sample, and an event
+        # a sample flooded plant_events and made a realtime plant late); controller_status carries
+        # every sample's saturation.
+        self._saturated: list[bool] = [False] * self.sim.n_commands
         self._pending_command: tuple[float, ...] | None = None
         #: Done once the plant stopped advancing (duration reached, a fault): what a spin loop waits on
         #: (``ros_spin.spin_until(wake=...)``) to stay in C++ while the run lasts.
@@ -331,9 +336,15 @@ class PlantNode(Node):
             kind = EVENT_MSG_KIND[result.event]
             self.faulted = self.faulted or kind in (PlantEvent.CONTACT, PlantEvent.DROP)
             self._event(kind, -1, result.detail)
-        saturated = result.saturated.tolist()  # (a list's `in` beats numpy's any() on a few entries)
-        if True in saturated:
-            self._event(PlantEvent.SATURATION, saturated.index(True), "command clipped to the actuator limits")
+        saturated = result.saturated.tolist()  # (comparing short lists beats numpy on a few entries)
+        if saturated != self._saturated:
+            pairs = enumerate(zip(saturated, self._saturated, strict=True))
+            began = [c for c, (now, before) in pairs if now and not before]
+            self._saturated = saturated
+            for channel in began:
+                self._event(PlantEvent.SATURATION, channel,
+                            "command clipped to the actuator limits (until it is not; controller_status has "
+                            "every sample's saturation)")
         if self.duration_s > 0.0 and self.sim.index * self.sim.dt_s >= self.duration_s - 0.5 * self.sim.dt_s:
             self.finished = True
         self._publish(self.sim.sample())

@@ -13,6 +13,16 @@ Topics: the graph's (``GRAPH_TOPICS``, subscribed at start so nothing published 
 missed) plus whatever discovery finds every ``discovery_period_s`` (hidden ``_``-topics and types
 the typestore does not know are skipped). QoS: reliable, ``depth`` deep.
 
+In the rig's own process (``local_delivery``, default on) a per-sample topic that a node of this
+process publishes is taken from its publisher, inside the publishing call
+(:mod:`maglev_plant.local_delivery`), not through DDS: rclpy has no intra-process path, and DDS
+delivery to a recorder beside the graph cost more than the graph itself. A topic is switched from its
+DDS subscription to its local publisher when that publisher is created (before it publishes), unless
+a node of another process publishes the topic already. When discovery finds a node of another process
+publishing a locally taken topic too, the recorder subscribes it through DDS as well and drops the
+echoes of the local messages: that publisher's messages sent before discovery saw it (at most
+``discovery_period_s``) are not in the bag.
+
 Serialized buffers from raw subscriptions are the exact CDR payload (measured: no trailing
 slack, unlike ``rclpy.serialization.serialize_message``), so they are written as they come.
 """
@@ -34,6 +44,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from maglev_experiments.bags import BagRecorder, ExperimentMetadata, RecordingReport, SweepStep, WriterOptions
 from maglev_experiments.bags.typestore import maglev_typestore
 from maglev_plant.graph_contract import EXPERIMENT_INFO, EXPERIMENT_SWEEP_STEP, PER_SAMPLE_TYPES, RECORDED_TOPICS
+from maglev_plant.local_delivery import Echoes, LocalDelivery, local_delivery
 from maglev_plant.ros_spin import run_node_process
 from maglev_plant.wire import msgtype_of
 from maglev_plant.wire_index import sample_index_of
@@ -53,13 +64,32 @@ def is_hidden(topic: str) -> bool:
     return any(part.startswith("_") for part in topic.split("/"))
 
 
+class LocalSource:
+    """A topic the recorder takes from publishers in its own process (it stands where the topic's
+    subscription would: ``get_publisher_count`` counts those publishers); ``dds``: the subscription
+    added once another process publishes the topic too, whose callback drops the local messages' echoes."""
+
+    def __init__(self, delivery: LocalDelivery, topic: str, msg_class: type,
+                 listener: Callable[[bytes], None]) -> None:
+        self.delivery, self.topic, self.msg_class, self.listener = delivery, topic, msg_class, listener
+        self.dds: Any = None
+        self.echoes: Echoes | None = None
+        delivery.listen(topic, listener)
+
+    def get_publisher_count(self) -> int:
+        return len(self.delivery.publishers.get(self.topic, ()))
+
+    def close(self) -> None:
+        self.delivery.unlisten(self.topic, self.listener)
+
+
 class RecorderNode(Node):
     """Record the graph into ``bag_dir`` (parameter, or the keyword for in-process use).
 
     Parameters (ROS): ``bag_dir``, ``graph_topics`` (subscribe ``GRAPH_TOPICS`` at start),
     ``discover``, ``discovery_period_s`` (also how often it logs "recording <topic>" for each topic
     heard for the first time), ``exclude`` (topic names), ``depth``,
-    ``chunk_size_bytes``, ``flush_period_s``.
+    ``chunk_size_bytes``, ``flush_period_s``, ``local_delivery``.
     """
 
     def __init__(
@@ -77,6 +107,10 @@ class RecorderNode(Node):
         self.depth = d("depth", 10000, "Subscription queue depth (reliable)")
         chunk = d("chunk_size_bytes", 256 * 1024, "Close and flush a chunk at this size, bytes")
         flush = d("flush_period_s", 0.5, "Also flush after this much receive time, s")
+        self.local_delivery = d("local_delivery", True, "Take per-sample topics published in this process "
+                                "from their publishers, not through DDS (a recorder in the rig's process)")
+        self._local = local_delivery(self.context)
+        self._topic_class: dict[str, tuple[type, Callable[[bytes], None]]] = {}  # topic -> (class, callback)
         if not path:
             raise ValueError("bag_dir: the recorder needs a bag directory (parameter bag_dir)")
         options = WriterOptions(chunk_size_bytes=int(chunk), flush_period_ns=round(flush * 1e9))
@@ -89,6 +123,8 @@ class RecorderNode(Node):
         self._goals: list[dict[str, Any]] = []  # every experiment recorded into this bag, in order
         self._info_topic = self.resolve_topic_name(EXPERIMENT_INFO.name)
         self._step_topic = self.resolve_topic_name(EXPERIMENT_SWEEP_STEP.name)
+        if self.local_delivery:  # (once the bag is open: a failed constructor leaves nothing behind)
+            self._local.watchers.append(self._on_local_publisher)
         if graph:
             for topic, cls in GRAPH_TOPICS.items():
                 self.subscribe(self.resolve_topic_name(topic), msgtype_of(cls), cls)
@@ -119,11 +155,62 @@ class RecorderNode(Node):
             return False
         cls = msg_class or message_class(msgtype)
         self._bag.add_topic(topic, msgtype)
-        qos = QoSProfile(depth=self.depth, reliability=ReliabilityPolicy.RELIABLE)
-        self.subscriptions_by_topic[topic] = self.create_subscription(
-            cls, topic, self._callback(topic, msgtype), qos, raw=True
-        )
+        record = self._callback(topic, msgtype)
+        self._topic_class[topic] = (cls, record)
+        if self.local_delivery and self._local.publishes_here(topic):
+            self.subscriptions_by_topic[topic] = LocalSource(self._local, topic, cls, record)
+        else:
+            self.subscriptions_by_topic[topic] = self._dds_subscription(cls, topic, record)
         return True
+
+    def _dds_subscription(self, cls: type, topic: str, record: Callable[[bytes], None]) -> Any:
+        qos = QoSProfile(depth=self.depth, reliability=ReliabilityPolicy.RELIABLE)
+        return self.create_subscription(cls, topic, record, qos, raw=True)
+
+    def _on_local_publisher(self, topic: str) -> None:
+        """A node of this process is about to publish ``topic``: take it from there, not through DDS,
+        unless a node of another process publishes it already (or already sent something)."""
+        sub = self.subscriptions_by_topic.get(topic)
+        if sub is None or isinstance(sub, LocalSource) or self.recorder is None or self.report is not None:
+            return
+        local = self._local.publishers.get(topic, set())
+        if any((i.node_namespace, i.node_name) not in local for i in self.get_publishers_info_by_topic(topic)):
+            return
+        if self._bag.accounts()[topic].received:
+            return
+        self.destroy_subscription(sub)
+        cls, record = self._topic_class[topic]
+        self.subscriptions_by_topic[topic] = LocalSource(self._local, topic, cls, record)
+
+    def watch_local_topics(self) -> list[str]:
+        """A locally taken topic that a node of another process publishes as well: subscribe it through
+        DDS too, dropping what arrives of the local messages. Returns the topics it did this for."""
+        added = []
+        for topic, source in self.subscriptions_by_topic.items():
+            if not isinstance(source, LocalSource) or source.dds is not None:
+                continue
+            local = self._local.publishers.get(topic, set())
+            infos = self.get_publishers_info_by_topic(topic)
+            if not any((i.node_namespace, i.node_name) not in local for i in infos):
+                continue
+            echoes, record = Echoes(), source.listener
+
+            def noted(data: bytes, record: Callable[[bytes], None] = record, echoes: Echoes = echoes) -> None:
+                echoes.sent(data)
+                record(data)
+
+            def from_dds(data: bytes, record: Callable[[bytes], None] = record, echoes: Echoes = echoes) -> None:
+                if not echoes.is_echo(data):
+                    record(data)
+
+            source.close()
+            source.listener, source.echoes = noted, echoes
+            self._local.listen(topic, noted)
+            source.dds = self._dds_subscription(source.msg_class, topic, from_dds)
+            self.get_logger().warning(f"{topic}: a node of another process publishes it too; recording it "
+                                      "through DDS as well")
+            added.append(topic)
+        return added
 
     def _callback(self, topic: str, msgtype: str) -> Callable[[bytes], None]:
         receive, now = self._bag.receive, time.time_ns
@@ -142,6 +229,7 @@ class RecorderNode(Node):
     def _on_period(self) -> None:
         if self.discover:
             self.discover_topics()
+        self.watch_local_topics()
         self.log_heard_topics()
 
     def log_heard_topics(self) -> list[str]:
@@ -212,8 +300,15 @@ class RecorderNode(Node):
     def close(self) -> RecordingReport:
         """Close the bag (idempotent) and return its accounting."""
         if self.report is None:
+            if self._on_local_publisher in self._local.watchers:
+                self._local.watchers.remove(self._on_local_publisher)
             for sub in list(self.subscriptions_by_topic.values()):
-                self.destroy_subscription(sub)
+                if isinstance(sub, LocalSource):
+                    sub.close()
+                    if sub.dds is not None:
+                        self.destroy_subscription(sub.dds)
+                else:
+                    self.destroy_subscription(sub)
             self.subscriptions_by_topic.clear()
             self.report = self._bag.close()
         return self.report
