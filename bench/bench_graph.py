@@ -166,10 +166,12 @@ def bare_two_processes(seconds: float, cpus: set[int] | None = None, echo_cpus: 
 
 
 def in_process(seconds: float, publish_state: bool, model: str = "ball_inoue", controller: str = "pd",
-               settings: dict[str, float | str] | None = None) -> float:
+               settings: dict[str, float | str] | None = None, local_inputs: bool = True) -> float:
+    """``maglev up``'s one-process graph; ``local_inputs``: the controller takes gap and coil_current
+    from the plant's publishers (its default), else through DDS."""
     run = run_graph(GraphOptions(model=model, controller=controller, duration_s=seconds, rate_hz=RATE_HZ,
                                  record_gaps=False, publish_state=publish_state,
-                                 controller_settings=dict(settings or {})))
+                                 controller_settings=dict(settings or {}), local_inputs=local_inputs))
     return run.steps_per_s
 
 
@@ -276,6 +278,8 @@ def main(argv: list[str] | None = None) -> list[Figure]:
             ("bare lock-step loop, message objects, two processes", bare_two_processes(2.0))]
     rows.append(("lock-step, one process, all topics", in_process(args.seconds, True)))
     rows.append(("lock-step, one process, no plant_state", in_process(args.seconds, False)))
+    rows.append(("lock-step, one process, all topics, controller inputs through DDS",
+                 in_process(args.seconds, True, local_inputs=False)))
     rows.append(("lock-step, plant + controller in two processes", cross_process(args.seconds)))
     rows.append(("maglev up --processes separate (start-up included)", up_separate(args.seconds)))
     rows.extend(plate_rows(args.seconds))

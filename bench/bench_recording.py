@@ -78,19 +78,16 @@ def run(seconds: float, recorder: str, bag: Path) -> dict[str, Any]:
     for n in nodes:
         ex.add_node(n)
     try:
+        # gap's DDS subscribers: the experiment node (the controller takes it in-process) [+ a recorder process]
         if rec is not None:
-            spin_until(ex, rec.matched, timeout_s=20)
+            matched = spin_until(ex, rec.matched, timeout_s=20)
         elif proc is not None:  # the recorder process has matched the graph's publishers
-            spin_until(
-                ex,
-                lambda: (
-                    plant.pub_gap.get_subscription_count() >= 3
-                    and exp.pub_force.get_subscription_count() >= 2
-                ),
-                timeout_s=30,
-            )
+            matched = spin_until(ex, lambda: plant.pub_gap.get_subscription_count() >= 2
+                                 and exp.pub_force.get_subscription_count() >= 2, timeout_s=30)
         else:
-            spin_until(ex, lambda: plant.pub_gap.get_subscription_count() >= 2, timeout_s=20)
+            matched = spin_until(ex, lambda: plant.pub_gap.get_subscription_count() >= 1, timeout_s=20)
+        if not matched:
+            raise RuntimeError(f"bench_recording ({recorder}): the graph did not match within its timeout")
         spin_until(ex, lambda: False, timeout_s=0.5)
         done = exp.start(HarmonicProtocol(freq_hz=12.0, duration_s=seconds), rate_hz=RATE_HZ)
         k0, t0 = plant.sim.index, time.perf_counter()

@@ -49,6 +49,7 @@ from maglev_plant.graph_contract import (
     subscription,
 )
 from maglev_plant.linear import LinearModel
+from maglev_plant.local_delivery import local_delivery
 from maglev_plant.models import load_model
 from maglev_plant.rig_claim import Claim
 from maglev_plant.rig_claim_ros import ClaimWatcher
@@ -169,11 +170,25 @@ class ControllerNode(Node):
         self.unpublished = Unpublished(self)
         self.pub_command = publisher(self, COIL_COMMAND)
         self.pub_status = publisher(self, CONTROLLER_STATUS)
-        subscription(self, GAP, self._on_gap, raw=True)
-        subscription(self, COIL_CURRENT, self._on_current, raw=True)
+        self._inputs = [subscription(self, GAP, self._on_gap, raw=True),
+                        subscription(self, COIL_CURRENT, self._on_current, raw=True)]
         self.claims = ClaimWatcher(self, self._on_second_plant)
         self.create_timer(0.25, self._check_plant_silent)
         self.get_logger().info(f"law {initial!r} on {model_name} at {self.rate_hz:g} Hz")
+
+    def take_inputs_in_process(self) -> None:
+        """Take ``gap`` and ``coil_current`` from the plant's publishers in this process
+        (:mod:`maglev_plant.local_delivery`), no longer through DDS: what a rig in one process does
+        (``maglev_experiments.rig.graph.build_rig``); two DDS deliveries a sample were a fifth of its
+        cost. The law then runs inside the plant's publishing call; ``coil_command`` still goes out
+        through DDS, so the plant's next sample never nests in it. Samples of a plant in another
+        process no longer reach this controller."""
+        delivery = local_delivery(self.context)
+        for sub in self._inputs:
+            self.destroy_subscription(sub)
+        self._inputs = []
+        delivery.listen(self.resolve_topic_name(GAP.name), self._on_gap)
+        delivery.listen(self.resolve_topic_name(COIL_CURRENT.name), self._on_current)
 
     # -- law construction ----------------------------------------------------------------
     def _linear(self, gap_m: float) -> LinearModel:

@@ -43,6 +43,9 @@ class GraphOptions:
     publish_state: bool = True
     state_decimation: int = 1  # plant_state and /clock on every N-th sample
     record_gaps: bool = True
+    #: The controller takes gap and coil_current from the plant's publishers in this process
+    #: (ControllerNode.take_inputs_in_process); False: through DDS, as from another process.
+    local_inputs: bool = True
 
     def __post_init__(self) -> None:
         if self.mode not in ("lockstep", "realtime"):
@@ -141,6 +144,8 @@ def build_rig(options: GraphOptions, context: Context, *, wait_for_force: bool,
               for k, v in options.controller_settings.items()],
         ],
     )
+    if options.local_inputs:
+        controller.take_inputs_in_process()
     return plant, controller
 
 
