@@ -74,19 +74,21 @@ def main(argv: list[str] | None = None) -> list[Figure]:
     sys.path.insert(0, str(HERE))
     from bench_graph import bare_lockstep
 
-    one_process = bare_lockstep(2.0)
-    runs: dict[tuple[str, Lever], list[float]] = {}
+    runs: dict[tuple[str, str], list[float]] = {}  # (bare | graph, lever name) -> steps/s of each run
+    in_one: list[float] = []  # the one-process bare loop, once a round
     for _ in range(args.repeat):  # interleaved: a drift of the machine spreads over every configuration
+        in_one.append(bare_lockstep(2.0))
         for lever in LEVERS:
-            runs.setdefault(("bare", lever), []).append(measure("bare", args.seconds, lever))
+            runs.setdefault(("bare", lever.name), []).append(measure("bare", args.seconds, lever))
         for lever in GRAPH_LEVERS:
-            runs.setdefault(("graph", lever), []).append(measure("graph", args.graph_seconds, lever))
+            runs.setdefault(("graph", lever.name), []).append(measure("graph", args.graph_seconds, lever))
+    one_process = statistics.median(in_one)
     figures = []
-    for (what, lever), rates in runs.items():
-        rate, base = statistics.median(rates), statistics.median(runs[(what, DEFAULTS)])
+    for (what, name), rates in runs.items():
+        rate, base = statistics.median(rates), statistics.median(runs[(what, DEFAULTS.name)])
         label = "bare lock-step loop, two processes" if what == "bare" else "plant + controller in two processes"
         figures.append(Figure(
-            "bench_dds", f"{label}: {lever.name}", rate, "steps/s", f"{label}: Fast DDS defaults", base,
+            "bench_dds", f"{label}: {name}", rate, "steps/s", f"{label}: Fast DDS defaults", base,
             note=f"{rate / one_process:.3f} of the one-process bare loop ({one_process:,.0f} steps/s); "
                  f"runs {', '.join(f'{r:,.0f}' for r in rates)}",
         ))  # fmt: skip

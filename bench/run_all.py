@@ -44,6 +44,7 @@ def run_bench(name: str) -> list[Figure]:
     spec = importlib.util.spec_from_file_location(name, path)
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module  # (as an import would: dataclasses look their module up there)
     spec.loader.exec_module(module)
     figures = module.main([])
     if not (isinstance(figures, list) and all(isinstance(f, Figure) for f in figures)):

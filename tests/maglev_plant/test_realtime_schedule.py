@@ -71,3 +71,17 @@ def test_warnings_at_most_once_a_second_and_only_while_behind() -> None:
 def test_bad_rate_is_refused_naming_it(rate: float) -> None:
     with pytest.raises(ValueError, match="rate_hz"):
         RealtimeSchedule(rate, start_s=0.0)
+
+
+def test_overruns_leave_the_window_a_second_after_they_happened() -> None:
+    """`behind` and `holds_rate` count the last second only (kept as samples come and go, not recounted)."""
+    s = RealtimeSchedule(1000.0, start_s=0.0, first_index=0)
+    for k in range(10):  # ten samples each two periods late, then on time
+        s.record(k * 1e-3 + 2e-3)
+    assert s.behind and not s.holds_rate and s.overruns == 10
+    for k in range(10, 1005):  # (the last overrun started at 0.011 s; the window reaches back to 0.004 s)
+        s.record(k * 1e-3)
+    assert s.behind, "the last overrun is less than a second old"
+    for k in range(1005, 1100):
+        s.record(k * 1e-3)
+    assert not s.behind and s.holds_rate and s.overruns == 10  # the total stays

@@ -66,6 +66,9 @@ class RealtimeSchedule:
         self.overruns = 0
         self.max_lateness_s = 0.0
         self._recent: deque[tuple[float, bool]] = deque()  # (computed at, overran) over the last second
+        # Overruns among ``_recent``, kept as samples come and go: `behind` is asked every timer tick,
+        # and counting a second of samples each time (5,000 at 5 kHz) cost most of a 5 kHz period.
+        self._recent_overruns = 0
         self._last_warning_s = -math.inf
 
     def due_time_s(self, index: int) -> float:
@@ -86,22 +89,20 @@ class RealtimeSchedule:
         self.overruns += overran
         self.max_lateness_s = max(self.max_lateness_s, lateness)
         self._recent.append((started_s, overran))
-        while self._recent and self._recent[0][0] < started_s - 1.0:
-            self._recent.popleft()
+        self._recent_overruns += overran
+        while self._recent[0][0] < started_s - 1.0:
+            self._recent_overruns -= self._recent.popleft()[1]
         return lateness
 
     @property
     def behind(self) -> bool:
         """An overrun among the samples of the last second."""
-        return any(overran for _, overran in self._recent)
+        return self._recent_overruns > 0
 
     @property
     def holds_rate(self) -> bool:
         """False when more than half the samples of the last second overran (a sustained shortfall)."""
-        if not self._recent:
-            return True
-        late = sum(overran for _, overran in self._recent)
-        return late * 2 <= len(self._recent)
+        return self._recent_overruns * 2 <= len(self._recent)
 
     def achieved_rate_hz(self, now_s: float) -> float:
         """Samples computed in the last second (or since the start, if shorter), per second."""
