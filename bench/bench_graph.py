@@ -12,6 +12,8 @@ import json
 import os
 import subprocess
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
 
 import rclpy
@@ -100,13 +102,28 @@ def cpu_set(text: str | None) -> set[int] | None:
     return {int(c) for c in text.split(",")} if text else None
 
 
-def bare_echo(seconds: float, cpus: set[int] | None = None) -> None:
+@contextmanager
+def beside_a_peer(command: list[str], cpus: set[int] | None, peer_cpus: set[int] | None) -> Iterator[Context]:
+    """A fresh rclpy context in this process, run on ``cpus``, with ``command`` in a process of its own on
+    ``peer_cpus`` (None: any CPU); afterwards the context is shut down and the peer stopped by its pid."""
+    pin(cpus)
+    peer = subprocess.Popen(command, preexec_fn=None if peer_cpus is None else lambda: pin(peer_cpus))
+    ctx = Context()
+    try:
+        rclpy.init(context=ctx)
+        yield ctx
+    finally:
+        ctx.try_shutdown()
+        peer.terminate()
+        peer.wait(timeout=10)
+
+
+def bare_echo(seconds: float) -> None:
     """The "controller" half of :func:`bare_two_processes`, in a process of its own: answer every
     GapMeasurement on ``bare_gap`` with a CoilCommand on ``bare_command``, spun in C++, for ``seconds``."""
     from maglev_interfaces.msg import CoilCommand, GapMeasurement
     from rclpy.task import Future
 
-    pin(cpus)
     ctx = Context()
     rclpy.init(context=ctx)
     node = rclpy.create_node("bare_echo", context=ctx)
@@ -129,12 +146,7 @@ def bare_two_processes(seconds: float, cpus: set[int] | None = None, echo_cpus: 
     from maglev_interfaces.msg import CoilCommand, GapMeasurement
     from rclpy.task import Future
 
-    pin(cpus)
-    echo_pin = ["--cpus", ",".join(map(str, sorted(echo_cpus)))] if echo_cpus else []
-    echo = subprocess.Popen([sys.executable, __file__, "--bare-echo", f"{seconds + 30:g}", *echo_pin])
-    ctx = Context()
-    rclpy.init(context=ctx)
-    try:
+    with beside_a_peer([sys.executable, __file__, "--bare-echo", f"{seconds + 30:g}"], cpus, echo_cpus) as ctx:
         node = rclpy.create_node("bare_plant_alone", context=ctx)
         pub = node.create_publisher(GapMeasurement, "bare_gap", DATA_QOS)
         steps, finished, t_end = [0], Future[bool](), [float("inf")]
@@ -158,10 +170,6 @@ def bare_two_processes(seconds: float, cpus: set[int] | None = None, echo_cpus: 
         spin_until(ex, finished.done, timeout_s=seconds + 10, wake=finished)
         rate = steps[0] / (time.perf_counter() - t0)
         ex.shutdown()
-    finally:
-        ctx.try_shutdown()
-        echo.terminate()
-        echo.wait(timeout=10)
     return rate
 
 
@@ -196,13 +204,9 @@ def plate_rows(seconds: float) -> list[tuple[str, float]]:
 def cross_process(seconds: float, cpus: set[int] | None = None, controller_cpus: set[int] | None = None) -> float:
     """Plant here, controller in its own process (the installed executable); ``cpus`` /
     ``controller_cpus``: the CPUs each runs on (None: any)."""
-    pin(cpus)
-    ctrl = subprocess.Popen([executable("maglev_control", "controller"), "--ros-args", "-p", f"rate_hz:={RATE_HZ}",
-                             "--log-level", "warn"],
-                            preexec_fn=None if controller_cpus is None else lambda: pin(controller_cpus))
-    ctx = Context()
-    rclpy.init(context=ctx)
-    try:
+    controller = [executable("maglev_control", "controller"), "--ros-args", "-p", f"rate_hz:={RATE_HZ}",
+                  "--log-level", "warn"]
+    with beside_a_peer(controller, cpus, controller_cpus) as ctx:
         plant = PlantNode(context=ctx, parameter_overrides=[Parameter("duration_s", value=seconds + 0.5),
                                                             Parameter("rate_hz", value=RATE_HZ)])
         ex = make_executor(ctx)
@@ -213,10 +217,6 @@ def cross_process(seconds: float, cpus: set[int] | None = None, controller_cpus:
         rate = (plant.sim.index - k0) / (time.perf_counter() - t0)
         ex.shutdown()
         plant.destroy_node()
-    finally:
-        ctx.try_shutdown()
-        ctrl.terminate()
-        ctrl.wait(timeout=10)
     return rate
 
 
@@ -257,13 +257,13 @@ def main(argv: list[str] | None = None) -> list[Figure]:
     parser.add_argument("--bare-echo", type=float, default=None, help=argparse.SUPPRESS)  # (a half's process)
     parser.add_argument("--bare-two", type=float, default=None,
                         help="only the bare two-process loop for this many seconds; print its steps/s as JSON")
-    parser.add_argument("--cpus", default=None, help="with --bare-two / --bare-echo: run on these CPUs (0,1)")
+    parser.add_argument("--cpus", default=None, help="with --bare-two / --cross: run on these CPUs (0,1)")
     parser.add_argument("--echo-cpus", default=None, help="with --bare-two / --cross: the other process's CPUs")
     parser.add_argument("--cross", type=float, default=None,
                         help="only plant + controller in two processes for this many plant seconds; print JSON")
     args, _ = parser.parse_known_args(argv)
     if args.bare_echo is not None:
-        bare_echo(args.bare_echo, cpu_set(args.cpus))
+        bare_echo(args.bare_echo)
         return []
     if args.cross is not None:
         print(json.dumps({"steps_per_s": cross_process(args.cross, cpu_set(args.cpus), cpu_set(args.echo_cpus))}))

@@ -163,6 +163,11 @@ class RecorderNode(Node):
             self.subscriptions_by_topic[topic] = self._dds_subscription(cls, topic, record)
         return True
 
+    def _published_elsewhere(self, topic: str) -> bool:
+        """Whether discovery sees a node outside this process's local delivery publishing ``topic``."""
+        here = self._local.publishers.get(topic, set())
+        return any((i.node_namespace, i.node_name) not in here for i in self.get_publishers_info_by_topic(topic))
+
     def _dds_subscription(self, cls: type, topic: str, record: Callable[[bytes], None]) -> Any:
         qos = QoSProfile(depth=self.depth, reliability=ReliabilityPolicy.RELIABLE)
         return self.create_subscription(cls, topic, record, qos, raw=True)
@@ -173,10 +178,7 @@ class RecorderNode(Node):
         sub = self.subscriptions_by_topic.get(topic)
         if sub is None or isinstance(sub, LocalSource) or self.recorder is None or self.report is not None:
             return
-        local = self._local.publishers.get(topic, set())
-        if any((i.node_namespace, i.node_name) not in local for i in self.get_publishers_info_by_topic(topic)):
-            return
-        if self._bag.accounts()[topic].received:
+        if self._published_elsewhere(topic) or self._bag.accounts()[topic].received:
             return
         self.destroy_subscription(sub)
         cls, record = self._topic_class[topic]
@@ -189,9 +191,7 @@ class RecorderNode(Node):
         for topic, source in self.subscriptions_by_topic.items():
             if not isinstance(source, LocalSource) or source.dds is not None:
                 continue
-            local = self._local.publishers.get(topic, set())
-            infos = self.get_publishers_info_by_topic(topic)
-            if not any((i.node_namespace, i.node_name) not in local for i in infos):
+            if not self._published_elsewhere(topic):
                 continue
             echoes, record = Echoes(), source.listener
 
