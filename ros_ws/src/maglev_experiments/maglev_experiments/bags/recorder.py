@@ -1,15 +1,17 @@
 """ROS-free core of the recorder node: serialized messages in, a crash-safe rosbag2 bag out.
 
-The rclpy node subscribes raw (``raw=True``) to every topic and forwards each callback as one
-:meth:`BagRecorder.receive` call; nothing is deserialized. Types come from a typestore (standard
-ROS 2 types plus ``maglev_interfaces``) so each topic's full message definition and RIHS01 hash are
-embedded and any MCAP/rosbags reader decodes the bag without this workspace.
+The rclpy node subscribes raw (``raw=True``) to every topic and hands each callback's bytes to the
+topic's :meth:`BagRecorder.inbox` (or calls :meth:`BagRecorder.receive`); nothing is deserialized.
+Types come from a typestore (standard ROS 2 types plus ``maglev_interfaces``) so each topic's full
+message definition and RIHS01 hash are embedded and any MCAP/rosbags reader decodes the bag
+without this workspace.
 """
 
 from __future__ import annotations
 
 import threading
-from collections.abc import Sequence
+import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -29,6 +31,9 @@ from .metadata import (
 from .typestore import maglev_typestore, message_definition
 from .writer import BagWriter, WriterOptions
 
+#: Messages an inbox queues before they are written (about 70 samples of the rig's 7 topics).
+INBOX_BATCH = 512
+
 
 def normalize_msgtype(msgtype: str) -> str:
     """``pkg/Name`` or ``pkg/msg/Name`` -> ``pkg/msg/Name`` (the form bags store)."""
@@ -38,6 +43,15 @@ def normalize_msgtype(msgtype: str) -> str:
     if len(parts) == 3 and all(parts):
         return msgtype.strip()
     raise ValueError(f"msgtype: {msgtype!r} is not 'pkg/msg/Name'")
+
+
+@dataclass(frozen=True)
+class _Slot:
+    """What the writing side needs of an inbox's topic."""
+
+    topic: str
+    account: TopicAccount
+    sequence_of: Callable[[bytes], int] | None
 
 
 @dataclass(frozen=True)
@@ -81,6 +95,7 @@ class BagRecorder:
         self._flushes_seen = 0
         self._report: RecordingReport | None = None
         self._lock = threading.RLock()  # executor threads may deliver callbacks concurrently
+        self._queued: list[tuple[_Slot, bytes, int]] = []  # inbox messages not yet written, in arrival order
 
     @property
     def path(self) -> Path:
@@ -153,27 +168,76 @@ class BagRecorder:
     ) -> None:
         """Record one serialized message received at ``receive_time_ns`` (publisher ``sequence`` if known)."""
         with self._lock:
-            if self._report is not None:
-                raise RecorderStateError(f"recorder for {self.path} is closed")
+            self._require_recording()
+            self._write_queued()  # what the inboxes hold came first
             if not self._writer.has_topic(topic):
                 self.add_topic(topic, msgtype)
-            account = self._accounts[topic]
-            account.note(sequence)
-            self._writer.write(topic, data, receive_time_ns, sequence=0 if sequence is None else sequence)
-            account.written += 1
-            if (
-                self._writer.flush_count != self._flushes_seen
-            ):  # a chunk just became durable: so does the tally
-                self._flushes_seen = self._writer.flush_count
-                self._writer.set_custom_data(KEY_ACCOUNTING, accounting_to_json(self._accounts))
+            self._write_one(self._accounts[topic], topic, data, receive_time_ns, sequence)
+
+    def inbox(
+        self, topic: str, msgtype: str, *, sequence_of: Callable[[bytes], int] | None = None
+    ) -> Callable[[bytes], None]:
+        """A listener for ``topic``: call it with each message's bytes as it arrives.
+
+        Each call stamps the message with its receive time and queues it; queued messages are
+        written in arrival order once :data:`INBOX_BATCH` are waiting, and before any
+        :meth:`receive`, :meth:`accounts`, :meth:`flush` or :meth:`close`. Why: a listener called
+        inside a publishing rig's sample must cost that sample as little as possible, and writing
+        a batch at once costs a third of writing each message in between the rig's own work
+        (bench_recording). A SIGKILL loses the queue with the open chunk, as before.
+        ``sequence_of`` reads the publisher's sequence from the bytes (``None``: not known).
+        """
+        self.add_topic(topic, msgtype)
+        slot = _Slot(topic, self._accounts[topic], sequence_of)
+        queued, now, write = self._queued, time.time_ns, self._write_queued
+
+        def listener(data: bytes) -> None:
+            queued.append((slot, data, now()))
+            if len(queued) >= INBOX_BATCH:
+                write()
+
+        return listener
+
+    def _require_recording(self) -> None:
+        if self._report is not None:
+            raise RecorderStateError(f"recorder for {self.path} is closed")
+
+    def _write_queued(self) -> None:
+        with self._lock:
+            queued = self._queued
+            n = len(queued)
+            batch = queued[:n]
+            del queued[:n]  # only what was taken: a listener on another thread may be appending
+            if self._report is not None:
+                return  # arrived after close: not part of the recording
+            for slot, data, receive_time_ns in batch:
+                sequence = None
+                if slot.sequence_of is not None:
+                    try:
+                        sequence = slot.sequence_of(data)
+                    except ValueError:  # a malformed message is recorded as it came, its sequence unknown
+                        pass
+                self._write_one(slot.account, slot.topic, data, receive_time_ns, sequence)
+
+    def _write_one(
+        self, account: TopicAccount, topic: str, data: bytes | memoryview, receive_time_ns: int, sequence: int | None
+    ) -> None:
+        account.note(sequence)
+        self._writer.write(topic, data, receive_time_ns, sequence=0 if sequence is None else sequence)
+        account.written += 1
+        if self._writer.flush_count != self._flushes_seen:  # a chunk just became durable: so does the tally
+            self._flushes_seen = self._writer.flush_count
+            self._writer.set_custom_data(KEY_ACCOUNTING, accounting_to_json(self._accounts))
 
     def accounts(self) -> dict[str, TopicAccount]:
         """Per-topic counters so far (a copy)."""
+        self._write_queued()
         return {t: TopicAccount(**a.__dict__) for t, a in self._accounts.items()}
 
     def flush(self) -> None:
         """Make everything received so far durable (chunk closed, file flushed, tally stored)."""
         with self._lock:
+            self._write_queued()
             self._writer.flush()
             self._flushes_seen = self._writer.flush_count
             self._writer.set_custom_data(KEY_ACCOUNTING, accounting_to_json(self._accounts))
@@ -183,6 +247,7 @@ class BagRecorder:
         with self._lock:
             if self._report is not None:
                 return self._report
+            self._write_queued()
             self._writer.set_custom_data(KEY_ACCOUNTING, accounting_to_json(self._accounts))
             info = self._writer.close()
             bag_counts = {

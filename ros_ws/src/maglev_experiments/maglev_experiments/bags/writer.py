@@ -2,10 +2,11 @@
 
 Why not ``rosbags.rosbag2.Writer``: its MCAP storage closes a chunk only when it passes 1 MiB and
 never flushes the file, so after a SIGKILL up to a MiB plus the file buffer is lost, and chunk
-size is not configurable. Here chunks are closed and the file flushed (``mcap.writer.Writer.flush``)
-when a chunk reaches ``chunk_size_bytes`` or ``flush_period_ns`` of message time has passed, so a
-killed recording keeps every complete chunk. Custom data is also written as MCAP metadata
-records as soon as it is set, so :func:`~maglev_experiments.bags.repair.repair_bag` recovers it.
+size is not configurable. Here chunks are closed and the file flushed when a chunk reaches
+``chunk_size_bytes`` or ``flush_period_ns`` of message time has passed, so a killed recording keeps
+every complete chunk. Custom data is also written as MCAP metadata records as soon as it is set,
+so :func:`~maglev_experiments.bags.repair.repair_bag` recovers it. The MCAP records come from
+:class:`~.mcap_file.McapFile` (the recorder's per-message path: see there why not mcap's writer).
 """
 
 from __future__ import annotations
@@ -16,16 +17,14 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import BinaryIO, Literal
 
-from mcap.writer import CompressionType
-from mcap.writer import Writer as McapWriter
 from rosbags.interfaces import Qos
 
 from .errors import BagFormatError, RecorderStateError
 from .manifest import RosbagVersion, TopicEntry, build_manifest, manifest_yaml, qos_to_yaml, write_manifest
+from .mcap_file import McapFile
 
 MCAP_PROFILE = "ros2"
 CUSTOM_DATA_RECORD = "rosbag2_custom_data"  # our crash-safe copy of custom_data, latest value wins
-_RECORD_OVERHEAD_BYTES = 31  # opcode + length + channel, sequence, log and publish time of a message record
 
 
 @dataclass(frozen=True)
@@ -63,14 +62,10 @@ class WriterOptions:
             raise ValueError(f"version: rosbag2 metadata version must be 8 or 9, not {self.version!r}")
 
 
-_COMPRESSION = {"none": CompressionType.NONE, "zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4}
-
-
 @dataclass
 class _Channel:
     entry: TopicEntry
     channel_id: int
-    count: int = 0
 
 
 class BagWriter:
@@ -85,19 +80,19 @@ class BagWriter:
         self.options = options or WriterOptions()
         self.mcap_path = self.path / f"{self.path.name}_0.mcap"
         self._file: BinaryIO | None = None
-        self._mcap: McapWriter | None = None
+        self._mcap: McapFile | None = None
         self._closed = False
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, _Channel] = {}
         self._custom: dict[str, str] = {}
-        self._start_ns = 2**63 - 1
-        self._end_ns = 0
-        self._pending_bytes = 0
+        self._closed_counts: dict[int, int] = {}
         self._last_flush_ns: int | None = None
+        self._chunk_limit = self.options.chunk_size_bytes
+        self._period_ns = self.options.flush_period_ns
         self.flush_count = 0
 
     # -- state -------------------------------------------------------------------------------
-    def _require_open(self) -> McapWriter:
+    def _require_open(self) -> McapFile:
         if self._mcap is None:
             raise RecorderStateError(f"bag {self.path} is {'closed' if self._closed else 'not open'}")
         return self._mcap
@@ -110,11 +105,7 @@ class BagWriter:
             raise BagFormatError(self.path, "exists already; a bag is never overwritten")
         self.path.mkdir(parents=True)
         self._file = self.mcap_path.open("xb")
-        self._mcap = McapWriter(
-            self._file,
-            chunk_size=4 * self.options.chunk_size_bytes,  # we close chunks ourselves, see _maybe_flush
-            compression=_COMPRESSION[self.options.compression],
-        )
+        self._mcap = McapFile(self._file, compression=self.options.compression)
         from maglev_experiments import __version__
 
         self._mcap.start(profile=MCAP_PROFILE, library=f"maglev_experiments {__version__}")
@@ -169,25 +160,30 @@ class BagWriter:
         publish_time_ns: int | None = None,
         sequence: int = 0,
     ) -> None:
-        """Append one serialized message; ``sequence`` (publisher's counter) is stored modulo 2**32."""
-        mcap = self._require_open()
+        """Append one serialized message; ``sequence`` (publisher's counter) is stored modulo 2**32.
+
+        This is the recorder's per-message path: nothing here that a chunk close can do instead."""
+        mcap = self._mcap or self._require_open()
         try:
-            chan = self._channels[topic]
+            channel_id = self._channels[topic].channel_id
         except KeyError:
             raise ValueError(f"topic: {topic!r} was not registered with add_topic") from None
-        payload = bytes(data)
+        log_time_ns = int(log_time_ns)
         mcap.add_message(
-            chan.channel_id,
-            log_time=int(log_time_ns),
-            data=payload,
-            publish_time=int(log_time_ns if publish_time_ns is None else publish_time_ns),
-            sequence=int(sequence) & 0xFFFFFFFF,
+            channel_id,
+            log_time_ns,
+            data,
+            log_time_ns if publish_time_ns is None else int(publish_time_ns),
+            int(sequence) & 0xFFFFFFFF,
         )
-        chan.count += 1
-        self._start_ns = min(self._start_ns, int(log_time_ns))
-        self._end_ns = max(self._end_ns, int(log_time_ns))
-        self._pending_bytes += _RECORD_OVERHEAD_BYTES + len(payload)
-        self._maybe_flush(int(log_time_ns))
+        last = self._last_flush_ns
+        if last is None:
+            self._last_flush_ns = log_time_ns
+        elif mcap.chunk_bytes >= self._chunk_limit or (
+            self._period_ns and log_time_ns - last >= self._period_ns
+        ):
+            self.flush()
+            self._last_flush_ns = log_time_ns
 
     def set_custom_data(self, key: str, value: str) -> None:
         """Set a rosbag2 ``custom_data`` entry (also written to the MCAP file at once)."""
@@ -201,7 +197,8 @@ class BagWriter:
     @property
     def message_counts(self) -> dict[str, int]:
         """Messages written per topic so far."""
-        return {t: c.count for t, c in self._channels.items()}
+        counts = self._mcap.message_counts() if self._mcap is not None else self._closed_counts
+        return {t: counts.get(c.channel_id, 0) for t, c in self._channels.items()}
 
     # -- durability --------------------------------------------------------------------------
     def _flush_file(self) -> None:
@@ -210,34 +207,24 @@ class BagWriter:
         if self.options.fsync:
             os.fsync(self._file.fileno())
 
-    def _maybe_flush(self, now_ns: int) -> None:
-        if self._last_flush_ns is None:
-            self._last_flush_ns = now_ns
-        period = self.options.flush_period_ns
-        if self._pending_bytes >= self.options.chunk_size_bytes or (
-            period and now_ns - self._last_flush_ns >= period
-        ):
-            self.flush()
-            self._last_flush_ns = now_ns
-
     def flush(self) -> None:
         """Close the current chunk and flush the file: everything written so far survives a SIGKILL."""
-        mcap = self._require_open()
-        if self._pending_bytes:
-            mcap.flush()
+        if self._require_open().close_chunk():
             self.flush_count += 1
-        self._pending_bytes = 0
         self._flush_file()
 
     def close(self) -> dict:
         """Finish the MCAP summary, write ``metadata.yaml``; returns the manifest mapping."""
         mcap = self._require_open()
+        mcap.close_chunk()  # so that the counts and the time range are final
+        counts = self._closed_counts = mcap.message_counts()
+        start_ns, end_ns = mcap.time_range_ns or (2**63 - 1, 0)
         info = build_manifest(
             version=self.options.version,
             relative_file=self.mcap_path.name,
-            topics=[replace(c.entry, message_count=c.count) for c in self._channels.values()],
-            start_ns=self._start_ns,
-            end_ns=self._end_ns,
+            topics=[replace(c.entry, message_count=counts[c.channel_id]) for c in self._channels.values()],
+            start_ns=start_ns,
+            end_ns=end_ns,
             custom_data=self._custom,
         )
         mcap.add_metadata("rosbag2", {"serialized_metadata": manifest_yaml(info)})

@@ -213,18 +213,17 @@ class RecorderNode(Node):
         return added
 
     def _callback(self, topic: str, msgtype: str) -> Callable[[bytes], None]:
+        if topic not in (self._info_topic, self._step_topic):
+            sequence_of = sample_index_of if msgtype in PER_SAMPLE_TYPES else None
+            return self._bag.inbox(topic, msgtype, sequence_of=sequence_of)
         receive, now = self._bag.receive, time.time_ns
-        if msgtype in PER_SAMPLE_TYPES:
-            return lambda data: receive(topic, msgtype, data, now(), sample_index_of(data))
-        if topic in (self._info_topic, self._step_topic):
-            on_record = self._on_info if topic == self._info_topic else self._on_step
+        on_record = self._on_info if topic == self._info_topic else self._on_step
 
-            def record_then_read(data: bytes) -> None:
-                receive(topic, msgtype, data, now())
-                on_record(data)
+        def record_then_read(data: bytes) -> None:  # the node reads these itself: written at once
+            receive(topic, msgtype, data, now())
+            on_record(data)
 
-            return record_then_read
-        return lambda data: receive(topic, msgtype, data, now())
+        return record_then_read
 
     def _on_period(self) -> None:
         if self.discover:
