@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -210,3 +211,36 @@ def test_forcing_peer_is_counted_silent_only_once_it_has_sent_a_force(ros_contex
     ex.shutdown()
     for node in (probe, controller, plant):
         node.destroy_node()
+
+
+def test_realtime_timer_runs_on_the_steady_clock_and_the_schedule_on_its_ticks(ros_context) -> None:
+    """On the ROS (system) clock the timer drifted against the monotonic schedule until every sample
+    of a 1 kHz rig started a period late; the schedule also follows the timer's own phase."""
+    from rclpy.clock import ClockType
+    from rclpy.timer import TimerInfo
+
+    lead_s = 120e-6
+    plant = PlantNode(context=ros_context, parameter_overrides=[
+        Parameter("mode", value="realtime"), Parameter("rate_hz", value=2000.0),
+        Parameter("realtime_timer_lead_s", value=lead_s)])
+    try:
+        sample_timers = [t for t in plant.timers if t.timer_period_ns == 500_000]
+        assert len(sample_timers) == 1 and sample_timers[0].clock.clock_type == ClockType.STEADY_TIME
+        # a first callback 10.3 periods after the timer's nominal tick (the node spun late)
+        before_s = time.monotonic()
+        tick_ns = time.monotonic_ns() - 5_150_000
+        plant._on_timer(TimerInfo(expected_call_time=tick_ns, actual_call_time=tick_ns,
+                                  clock_type=ClockType.STEADY_TIME))
+        after_s = time.monotonic()
+        assert plant.schedule is not None
+        first_tick_s = plant.schedule.start_s - lead_s  # the timer's first tick after the callback began
+        periods = (first_tick_s - tick_ns * 1e-9) / 5e-4
+        assert periods == pytest.approx(round(periods), abs=1e-5) and round(periods) >= 11
+        assert before_s < first_tick_s <= after_s + 5e-4
+    finally:
+        plant.destroy_node()
+
+
+def test_a_negative_timer_lead_is_refused(ros_context) -> None:
+    with pytest.raises(MaglevPlantError, match="realtime_timer_lead_s"):
+        PlantNode(context=ros_context, parameter_overrides=[Parameter("realtime_timer_lead_s", value=-1e-4)])

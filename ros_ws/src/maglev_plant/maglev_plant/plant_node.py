@@ -35,9 +35,11 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from maglev_interfaces.msg import CoilCommand, PlantEvent
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.task import Future
+from rclpy.timer import TimerInfo
 
 from maglev_plant.errors import MaglevPlantError
 from maglev_plant.finite import all_finite
@@ -57,7 +59,7 @@ from maglev_plant.graph_contract import (
 from maglev_plant.models import load_model
 from maglev_plant.models.base import PlantEvent as PlantEventKind
 from maglev_plant.process import EXIT_FAULT
-from maglev_plant.realtime import RealtimeReport, RealtimeSchedule
+from maglev_plant.realtime import RealtimeReport, RealtimeSchedule, first_due_s
 from maglev_plant.rig_claim import Claim
 from maglev_plant.rig_claim_ros import ClaimWatcher
 from maglev_plant.ros_spin import run_node_process
@@ -86,6 +88,11 @@ _NO_EVENT = PlantEventKind.NONE  # (an enum member looked up on its class costs 
 #: due time; a slower timer made every sample of a 5 kHz rig start up to 2.5 periods late by design
 #: (a 2 kHz cap: 89 % overruns at 5 kHz, 41 % with the timer at the rate, beside a test suite).
 MAX_TIMER_RATE_HZ = 20000.0
+#: Default of ``realtime_timer_lead_s``: the realtime timer fires this long before each sample is due
+#: and the callback waits out what is left, so the executor's dispatch latency (an EventsExecutor
+#: timer's callback starts 124 us after its nominal time at the median here, 149 us at the 90th
+#: percentile, 187 us at the 99th, at 5 kHz) is not spent out of the sample's period.
+REALTIME_TIMER_LEAD_S = 150e-6
 
 
 def time_of_ns(stamp_ns: int) -> Time:
@@ -125,14 +132,18 @@ class PlantNode(Node):
                                   "only (1 = every sample); gap and coil_current always go out every sample",
                                   read_only=True)
         self.peer_timeout_s = d("peer_timeout_s", 3.0, "Lock-step: a peer silent this long is a PEER_TIMEOUT, s")
+        self.timer_lead_s = d("realtime_timer_lead_s", REALTIME_TIMER_LEAD_S,
+                              "Realtime: the sample timer fires this long before each sample is due (the "
+                              "executor's dispatch latency; the callback waits out the rest), s", read_only=True)
         if self.mode not in ("lockstep", "realtime"):
             raise MaglevPlantError(f"mode must be 'lockstep' or 'realtime', not {self.mode!r}")
         if self.state_decimation < 1:
             raise MaglevPlantError(f"state_decimation must be an integer >= 1, not {self.state_decimation}")
         for name, value in (("rate_hz", rate_hz), ("peer_timeout_s", self.peer_timeout_s),
-                            ("duration_s", self.duration_s)):
-            if not (math.isfinite(value) and value >= 0.0) or (name != "duration_s" and value == 0.0):
-                allowed = ">= 0 (0 = never stop)" if name == "duration_s" else "> 0"
+                            ("duration_s", self.duration_s), ("realtime_timer_lead_s", self.timer_lead_s)):
+            may_be_zero = name in ("duration_s", "realtime_timer_lead_s")
+            if not (math.isfinite(value) and value >= 0.0) or (not may_be_zero and value == 0.0):
+                allowed = {"duration_s": ">= 0 (0 = never stop)", "realtime_timer_lead_s": ">= 0"}.get(name, "> 0")
                 raise MaglevPlantError(f"{name} must be a finite number {allowed}, not {value!r}")
         self.add_on_set_parameters_callback(self._validate_parameters)
 
@@ -181,7 +192,10 @@ class PlantNode(Node):
         self.claims = ClaimWatcher(self, self._on_second_plant, own=self.claim)
         self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
         if self.mode == "realtime":
-            self.create_timer(1.0 / min(rate_hz, MAX_TIMER_RATE_HZ), self._on_timer)
+            # On the steady clock, as the schedule: on the ROS (system) clock the ticks drifted against
+            # the schedule (tens of ppm here) until every sample of a 1 kHz rig started a period late.
+            self.create_timer(1.0 / min(rate_hz, MAX_TIMER_RATE_HZ), self._on_timer,
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
             self._publish(self.sim.sample())
         else:
             self._last_progress_index = -1
@@ -273,11 +287,18 @@ class PlantNode(Node):
         self._advance()
         self._waiting_since_s = time.monotonic()
 
-    def _on_timer(self) -> None:
+    def _on_timer(self, info: TimerInfo) -> None:
         now = time.monotonic()
         schedule = self.schedule
-        if schedule is None:  # the clock starts when the node spins: sample 1 is due one period from now
-            schedule = self.schedule = RealtimeSchedule(self.sim.rate_hz, now + self.sim.dt_s)
+        if schedule is None:  # the timer counts from its creation, maybe long before the node spins
+            tick_s = info.expected_call_time.nanoseconds * 1e-9  # (steady clock: time.monotonic's)
+            start_s = first_due_s(tick_s, 1.0 / min(self.sim.rate_hz, MAX_TIMER_RATE_HZ), now, self.timer_lead_s)
+            schedule = self.schedule = RealtimeSchedule(self.sim.rate_hz, start_s)
+        wait_s = schedule.due_time_s(schedule.next_index) - now
+        if 0.0 < wait_s <= self.timer_lead_s:  # the tick came early by design: wait for the due time
+            while time.monotonic() < now + wait_s:
+                pass
+            now = time.monotonic()
         for _ in range(schedule.due(now)):
             if self.finished:
                 return

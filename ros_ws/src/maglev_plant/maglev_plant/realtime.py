@@ -23,6 +23,22 @@ WARN_PERIOD_S = 1.0
 MAX_BURST = 200
 
 
+def first_due_s(tick_s: float, period_s: float, now_s: float, lead_s: float) -> float:
+    """When the first sample of a run starting at ``now_s`` is due (monotonic clock, s).
+
+    ``tick_s`` is any nominal tick time of a periodic timer of ``period_s``; samples are due a
+    ``lead_s`` after the timer's ticks, starting from its first tick after ``now_s``. Tied to the
+    timer's own phase, each tick's sample is due just after the tick can have been dispatched
+    (a schedule started at an arbitrary instant put every sample up to a period after its tick).
+    """
+    if not (math.isfinite(period_s) and period_s > 0):
+        raise ValueError(f"period_s: must be a positive finite time, not {period_s!r}")
+    if not (math.isfinite(lead_s) and lead_s >= 0):
+        raise ValueError(f"lead_s: must be a finite time >= 0, not {lead_s!r}")
+    ticks_ahead = max(0, math.ceil((now_s - tick_s) / period_s - 1e-9))
+    return tick_s + ticks_ahead * period_s + lead_s
+
+
 @dataclass(frozen=True)
 class RealtimeReport:
     """What a realtime run did: ``samples`` computed, ``overruns`` (late by more than a period),
