@@ -35,10 +35,21 @@ def test_trials_run_json_prints_summary(capsys, tmp_path):
     (["--n", "0"], "--n"),
     (["--resistance-drift", "0.2", "--resistance-field", "resistance_ohm"], "--resistance-drift"),
     (["--resistance-drift", "0.02"], "--resistance-field"),
+    (["--start", "rest", "--offset-m", "1e-4"], "--offset-m"),  # a lift-off starts on the supports
+    (["--rest-jitter-m", "1e-4"], "--rest-jitter-m"),  # supports jitter without --start rest
 ])
 def test_bad_values_name_the_option(capsys, extra, option):
     assert main([*BALL, *extra]) == 2
     assert f"maglev trials: {option}" in capsys.readouterr().err
+
+
+def test_lift_off_trials_from_the_cli(capsys):
+    code = main([*BALL, "--start", "rest", "--set", "drop_gap_m=7e-3", "--rest-jitter-m", "1e-4", "--at-s", "0.4",
+                 "--json"])
+    assert code == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["spec"]["start"] == "rest" and out["spec"]["randomisation"]["rest_gap_jitter_m"] == 1e-4
+    assert out["summary"]["n_levitated"] == 3 and out["summary"]["success_rate"] == 1.0
 
 
 def test_option_of_maps_spec_fields():

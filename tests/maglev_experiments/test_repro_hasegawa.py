@@ -64,8 +64,10 @@ def test_report_on_a_tiny_configuration(tmp_path):
     if matching["success"]:
         assert abs(matching["std_lqr_m"] - matching["std_mu_m"]) <= 2e-3 * matching["std_mu_m"]
         assert {"lqr-matched 0.30 mm", "lqr-matched 0.18 mm"} <= set(s["cases"])
+    assert s["options"]["start"] == "rest" and "each a levitation" in text  # sec. 6.3: trials are lift-offs
     for name, case in s["cases"].items():
         assert case["trials"]["n_trials"] == 2
+        assert case["trials"]["n_levitated"] is not None
         assert f"| {name} |" in text
         assert (tmp_path / case["trials"]["csv"].split("/")[-1]).is_file()
     assert abs(s["impulse"]["peak_m"] - 1e-3) < 0.02e-3
@@ -78,5 +80,9 @@ def test_report_on_a_tiny_configuration(tmp_path):
 def test_run_rejects_bad_options(tmp_path):
     with pytest.raises(ValueError, match="trials"):
         run(tmp_path, trials=0)
+    with pytest.raises(ValueError, match="start"):
+        run(tmp_path, start="floor")
+    with pytest.raises(ValueError, match="offset_m"):
+        run(tmp_path, offset_m=1e-4)  # the default start is a lift-off
     with pytest.raises(ValueError, match="band_m"):
         run(tmp_path, band_m=0.0)

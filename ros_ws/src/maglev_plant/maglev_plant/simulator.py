@@ -62,13 +62,21 @@ class PlantSimulator:
         Sample rate; the held-input period is ``1 / rate_hz`` seconds.
     initial_gap_offset_m : float
         Initial gap minus the equilibrium gap (the rest of the state is the equilibrium).
+    start : {"setpoint", "rest"}
+        Start at the equilibrium (moved by ``initial_gap_offset_m``) or at rest on the catcher with
+        the coils off (:meth:`PlantModel.rest_state`: a lift-off; the offset must then be 0).
     """
 
-    def __init__(self, model: PlantModel, rate_hz: float, initial_gap_offset_m: float = 0.0) -> None:
+    def __init__(self, model: PlantModel, rate_hz: float, initial_gap_offset_m: float = 0.0,
+                 start: str = "setpoint") -> None:
         if not np.isfinite(rate_hz) or rate_hz <= 0.0:
             raise ParameterError("rate_hz", f"must be a positive finite number of samples per second, got {rate_hz}")
         if not np.isfinite(initial_gap_offset_m):
             raise ParameterError("initial_gap_offset_m", "must be finite")
+        if start not in ("setpoint", "rest"):
+            raise ParameterError("start", f"must be 'setpoint' or 'rest', not {start!r}")
+        if start == "rest" and initial_gap_offset_m != 0.0:
+            raise ParameterError("initial_gap_offset_m", "must be 0 when start = 'rest' (the body lies on its catcher)")
         self.model = model
         self._kernels = model.kernels()
         self._current_matrix = np.ascontiguousarray(model.current_matrix, dtype=float)
@@ -76,7 +84,7 @@ class PlantSimulator:
         self.dt_s = 1.0 / self.rate_hz
         x_eq, command_eq = model.equilibrium()
         self.command_eq = np.asarray(command_eq, dtype=float)
-        self._x0 = model.displaced_state(x_eq, initial_gap_offset_m)
+        self._x0 = model.rest_state() if start == "rest" else model.displaced_state(x_eq, initial_gap_offset_m)
         self._zero_offset = np.zeros(self.command_eq.shape[0])
         self.reset()
 

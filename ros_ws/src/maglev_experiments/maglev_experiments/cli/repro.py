@@ -45,6 +45,8 @@ def _handle(args: argparse.Namespace) -> int:
         options["workers"] = args.workers
     if args.scheduler is not None:
         options["scheduler"] = args.scheduler
+    if args.start is not None:
+        options["start"] = args.start
     result = repro(args.paper, Path(args.out), **options)
     emit(result, args.json, lambda r: "\n".join(f"{k}: {v}" for k, v in r.items()))
     return 0
@@ -67,4 +69,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                    "or a Dask scheduler address such as tcp://host:8786")
     p.add_argument("--workers", type=count(1, what="processes"), metavar="N",
                    help="hasegawa2006: processes of the local pool (count; default: CPUs)")
+    p.add_argument("--start", choices=("rest", "setpoint"),
+                   help="hasegawa2006: a trial lifts the plate off its supports ('rest', default: sec. 6.3's "
+                   "levitations) or starts levitated ('setpoint')")
     p.set_defaults(handler=_handle)

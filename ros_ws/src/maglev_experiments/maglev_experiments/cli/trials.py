@@ -33,7 +33,7 @@ from maglev_experiments.simulation.trials import (
 _OPTION = {"impulse": "--impulse", "parameter_set": "--params", "overrides": "--set", "law_settings": "--law-set",
            "design_overrides": "--design-set", "success_criterion": "--success",
            "sensor_noise_std_m": "--noise-m", "initial_gap_offset_m": "--offset-m",
-           "impulse_jitter_samples": "--jitter"}
+           "impulse_jitter_samples": "--jitter", "rest_gap_jitter_m": "--rest-jitter-m"}
 
 
 def scheduler_name(text: str) -> str:
@@ -61,7 +61,8 @@ def trials_run(*, model: str, params: str | None, overrides: Mapping[str, float]
                noise_m: float, offset_m: float, jitter: bool, resistance_drift: float,
                resistance_field: str | None, seed: int, scheduler: str, workers: int | None,
                csv: Path | None, quiet: bool, design_overrides: Mapping[str, float] | None = None,
-               bias: str = "levitated", success_criterion: str = "setpoint") -> dict[str, Any]:
+               bias: str = "levitated", success_criterion: str = "setpoint", start: str = "setpoint",
+               rest_jitter_m: float = 0.0) -> dict[str, Any]:
     """Run ``n`` trials (units as the option names say) and return the summary with the spec and wall time."""
     spec = TrialSpec(
         model=model, law=law, rate_hz=rate_hz, duration_s=duration_s,
@@ -69,10 +70,11 @@ def trials_run(*, model: str, params: str | None, overrides: Mapping[str, float]
         band_m=band_m, hold_s=hold_s, parameter_set=params, overrides=dict(overrides),
         law_settings=dict(law_settings), controller_file=controller_file,
         design_overrides=None if design_overrides is None else dict(design_overrides), bias=bias,
-        success_criterion=success_criterion,
+        success_criterion=success_criterion, start=start,
         randomisation=Randomisation(sensor_noise_std_m=noise_m, initial_gap_offset_m=offset_m,
                                     impulse_jitter_samples=1.0 if jitter else 0.0,
-                                    resistance_drift=resistance_drift, resistance_field=resistance_field),
+                                    resistance_drift=resistance_drift, resistance_field=resistance_field,
+                                    rest_gap_jitter_m=rest_jitter_m),
         seed=seed,
     )
     ts = run_trials(spec, n, scheduler=scheduler, workers=workers, progress=(lambda *a: None) if quiet else None)
@@ -142,7 +144,7 @@ def _run(args: argparse.Namespace) -> dict[str, Any]:
         scheduler=args.scheduler, workers=args.workers, csv=None if args.csv is None else Path(args.csv),
         quiet=args.json,
         design_overrides=None if args.design_set is None else parse_assignments(args.design_set, option="--design-set"),
-        bias=args.bias, success_criterion=args.success,
+        bias=args.bias, success_criterion=args.success, start=args.start, rest_jitter_m=args.rest_jitter_m,
     )
 
 
@@ -190,6 +192,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                    help="gap sensor noise std, m (default 0)")
     r.add_argument("--offset-m", type=real("m", ge=0), default=0.0, metavar="M",
                    help="half-width of the uniform initial gap offsets, m (default 0)")
+    r.add_argument("--start", choices=("setpoint", "rest"), default="setpoint",
+                   help="where a trial starts: levitated at the set point (default), or at rest on the supports "
+                   "(the model's drop_gap_m; --set drop_gap_m=... moves them) with the coils off, so the law lifts it")
+    r.add_argument("--rest-jitter-m", type=real("m", ge=0), default=0.0, metavar="M",
+                   help="--start rest: half-width of the uniform variation of the supports' gap per trial, m (default 0)")
     r.add_argument("--jitter", action="store_true", help="delay the pulse by U[0, 1) sample periods")
     r.add_argument("--resistance-drift", type=real("", ge=0, le=0.05), default=0.0, metavar="F",
                    help="half-width of the uniform relative coil-resistance drift, fraction <= 0.05 (default 0)")

@@ -56,9 +56,11 @@ def run_loop(
     protocol: Protocol | None = None,
     initial_gap_offset_m: float = 0.0,
     switches: Sequence[tuple[float, LinearController]] = (),
+    start: str = "setpoint",
 ) -> LoopRun:
-    """Simulate ``duration_s`` of plant time; ``switches`` = (time_s, controller) switched in bumplessly."""
-    sim = PlantSimulator(model, rate_hz, initial_gap_offset_m)
+    """Simulate ``duration_s`` of plant time; ``switches`` = (time_s, controller) switched in bumplessly;
+    ``start``: ``"setpoint"`` or ``"rest"`` (on the catcher, coils off: a lift-off), as :class:`PlantSimulator`."""
+    sim = PlantSimulator(model, rate_hz, initial_gap_offset_m, start)
     runtime = ControllerRuntime(controller)
     n = round(duration_s * rate_hz)
     nc = model.n_channels

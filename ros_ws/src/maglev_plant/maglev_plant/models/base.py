@@ -237,6 +237,20 @@ class PlantModel(abc.ABC):
         out[: self.n_channels] += offset
         return out
 
+    def rest_state(self) -> FloatArray:
+        """The body at rest on its catcher with the coils off: the state of a rig before lift-off.
+
+        Every gap at ``drop_gap_m`` (the equilibrium moved there by :meth:`displaced_state`: a pure
+        heave of a plate, whose equilibrium is flat), no motion, no current. It is a rest state
+        when gravity presses the body onto every stop it touches; a plate whose magnets were placed
+        for a flat equilibrium rests so on supports under its magnets, each carrying that magnet's
+        share of the weight (``tests/maglev_plant/test_rest_state.py`` steps it and sees it stay).
+        """
+        x_eq, _ = self.equilibrium()
+        x = self.displaced_state(x_eq, self._flat[kn.P_DROP] - self.gaps_m(x_eq))
+        x[np.asarray(self.state_kinds) != "position"] = 0.0
+        return x
+
     def currents_a(self, x: ArrayLike) -> FloatArray:
         """Coil (terminal) currents (n_channels,), A."""
         return self.current_matrix @ self._state(x)

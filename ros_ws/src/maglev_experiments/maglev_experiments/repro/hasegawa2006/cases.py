@@ -31,9 +31,11 @@ LQR_SETTINGS: dict[str, object] = {"q_gap": 1.0, "q_velocity": 1.0, "q_current":
 Bias = Literal["levitated", "design"]
 
 
-def plate(thickness_m: float) -> PlantModel:
-    """The shipped ``hasegawa2006`` plate with thickness ``thickness_m`` (m)."""
-    return load_model("plate_hasegawa", overrides={"thickness_m": thickness_m})
+def plate(thickness_m: float, rest_gap_m: float | None = None) -> PlantModel:
+    """The shipped ``hasegawa2006`` plate with thickness ``thickness_m`` (m), and its supports (the
+    catcher, ``drop_gap_m``) at ``rest_gap_m`` (m; None: the shipped catcher)."""
+    overrides = {"thickness_m": thickness_m} | ({} if rest_gap_m is None else {"drop_gap_m": rest_gap_m})
+    return load_model("plate_hasegawa", overrides=overrides)
 
 
 def recentre(controller: LinearController, model: PlantModel, bias: Bias = "levitated") -> LinearController:
@@ -77,14 +79,15 @@ def _impulse(impulse_v_s: float, pulse_s: float, at_s: float, duration_s: float)
 
 def transient(model: PlantModel, controller: LinearController, *, impulse_v_s: float, pulse_s: float,
               at_s: float, duration_s: float, rate_hz: float, band_m: float, setpoint_m: float = 5e-3,
-              hold_s: float = 0.2) -> Transient:
-    """Impulse ``impulse_v_s`` (V s on every pair voltage over ``pulse_s``) at ``at_s`` on the closed loop.
+              hold_s: float = 0.2, start: str = "setpoint") -> Transient:
+    """Impulse ``impulse_v_s`` (V s on every pair voltage over ``pulse_s``) at ``at_s`` on the closed loop,
+    which starts levitated (``start="setpoint"``) or lifts the plate off its supports first (``"rest"``).
 
     Settling: the first sample after ``at_s`` from which every true sensor gap stays inside
     ``setpoint_m +- band_m`` to the end, if that lasts at least ``hold_s``; a contact or drop never settles.
     """
     run: LoopRun = run_loop(model, controller, rate_hz=rate_hz, duration_s=duration_s,
-                            protocol=_impulse(impulse_v_s, pulse_s, at_s, duration_s))
+                            protocol=_impulse(impulse_v_s, pulse_s, at_s, duration_s), start=start)
     gaps = np.array([model.gaps_m(x) for x in run.state])
     centre = centre_gap_m(model, run.state)
     after = run.time_s >= at_s - 0.5 / rate_hz

@@ -33,6 +33,11 @@ PAPER = {
     "success_rate": {"mu 0.18 mm": 1.0, "lqr 0.18 mm": 0.3},
 }
 THICKNESSES_M = (hc.DESIGN_THICKNESS_M, hc.TEST_THICKNESS_M)
+#: Where the plate lies before a trial's lift-off (the supports: the plant's catcher), m. The paper does
+#: not say; 10 mm is the end of the gap sensors' range (a rig's sensors see the plate it is to lift),
+#: and the shipped catcher at 12 mm is out of reach: there the +-30 V amplifier cannot lift the 0.3 mm
+#: plate (the LQR's lift-off trials all end on the supports), which the paper levitated.
+REST_GAP_M = 10e-3
 
 
 def _case(law: str, thickness_m: float) -> str:
@@ -87,9 +92,11 @@ def _transient_dict(tr: hc.Transient) -> dict[str, Any]:
 
 
 def run(out_dir: str | Path, *, trials: int = 20, scheduler: Any = "local", workers: int | None = None,
-        seed: int = 0, band_m: float = 1e-4, duration_s: float = 6.0, rate_hz: float = 1000.0,
-        at_s: float = 1.0, pulse_s: float = 0.005, hold_s: float = 0.5, dk_iterations: int = 4,
-        noise_std_m: float = 5e-6, offset_m: float = 0.2e-3, resistance_drift: float = 0.05,
+        seed: int = 0, band_m: float = 1e-4, duration_s: float = 10.0, rate_hz: float = 1000.0,
+        at_s: float = 3.0, pulse_s: float = 0.005, hold_s: float = 0.5, dk_iterations: int = 4,
+        noise_std_m: float = 5e-6, start: str = "rest", rest_gap_m: float = REST_GAP_M,
+        rest_gap_jitter_m: float = 0.2e-3,
+        offset_m: float = 0.0, resistance_drift: float = 0.0,
         bias: hc.Bias = "levitated", progress: bool = True, record: bool = True) -> dict[str, Any]:
     """Run the reproduction into ``out_dir``; returns the JSON-able summary (numbers and file paths).
 
@@ -103,12 +110,23 @@ def run(out_dir: str | Path, *, trials: int = 20, scheduler: Any = "local", work
         Settling band around the 5 mm gap (every sensor gap), m. Default 0.1 mm: 10 % of the 1 mm
         impulse half amplitude, 2 % of the gap, 20 x the sensor noise.
     duration_s, rate_hz, at_s, pulse_s, hold_s : float
-        Run length (s), loop rate (Hz), impulse start (s; paper: 1 s), pulse length (s), final stay in band (s).
+        Run length (s), loop rate (Hz), impulse start (s: after the lift-off, 3 s: the paper's Figs. 9-10
+        show 1 s of steady levitation before it), pulse length (s), final stay in band (s).
     dk_iterations : int
         D-K iterations of the mu design (paper: 4).
-    noise_std_m, offset_m, resistance_drift : float
-        Trial randomisation: gap noise std (m), initial gap offsets +-offset_m (m), coil-resistance drift
-        (+- fraction); the impulse start jitters within one sample.
+    start : {"rest", "setpoint"}
+        Sec. 6.3: a trial is a levitation (``"rest"``: the plate lies on its supports, the model's
+        ``drop_gap_m``, coils off, and the law lifts it before the impulse); ``"setpoint"``: trials
+        start levitated, ``offset_m`` off the set point (the trials of earlier versions).
+    rest_gap_m : float
+        Gap of the plate lying on its supports (the plant's catcher, ``drop_gap_m``), m; default
+        :data:`REST_GAP_M`.
+    noise_std_m, rest_gap_jitter_m, offset_m, resistance_drift : float
+        Trial randomisation: gap noise std (m; 5 um, about 16 ADC counts: an eddy-current sensor's noise
+        at 1 kHz), the supports' gap +-rest_gap_jitter_m (m; 0.2 mm: how a 0.18-0.3 mm sheet set down by
+        hand lies on its supports), initial gap offsets +-offset_m (m, set-point starts), coil-resistance
+        drift (+- fraction; 0: +-5 % is a +-13 K coil temperature, a cold against a hot rig rather than one
+        run against the next, and the paper reports none); the impulse start jitters within one sample.
     bias : {"levitated", "design"}
         Operating point of the 0.3 mm controllers on the 0.18 mm plate (:mod:`.hasegawa_cases`).
     record : bool
@@ -119,6 +137,10 @@ def run(out_dir: str | Path, *, trials: int = 20, scheduler: Any = "local", work
         raise ValueError(f"trials: must be a whole number >= 1, not {trials!r}")
     if not (np.isfinite(band_m) and band_m > 0):
         raise ValueError(f"band_m: must be positive, not {band_m!r}")
+    if start not in ("rest", "setpoint"):
+        raise ValueError(f"start: must be 'rest' or 'setpoint', not {start!r}")
+    if start == "rest" and offset_m:
+        raise ValueError("offset_m: a lift-off starts on the supports; offsets apply to start='setpoint'")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
@@ -126,7 +148,8 @@ def run(out_dir: str | Path, *, trials: int = 20, scheduler: Any = "local", work
         "trials": trials, "scheduler": str(scheduler), "workers": workers, "seed": seed, "band_m": band_m,
         "duration_s": duration_s, "rate_hz": rate_hz, "at_s": at_s, "pulse_s": pulse_s, "hold_s": hold_s,
         "dk_iterations": dk_iterations, "noise_std_m": noise_std_m, "offset_m": offset_m,
-        "resistance_drift": resistance_drift, "bias": bias}}
+        "resistance_drift": resistance_drift, "bias": bias, "start": start, "rest_gap_jitter_m": rest_gap_jitter_m,
+        "rest_gap_m": rest_gap_m}}
     summary["mu_design"], controllers = _designs(out, dk_iterations, rate_hz)
     summary["figures"] = _weights(out)
     if "mu" not in controllers:
@@ -136,18 +159,19 @@ def run(out_dir: str | Path, *, trials: int = 20, scheduler: Any = "local", work
                              window_s=min(1.0, duration_s - at_s), rate_hz=rate_hz)
     summary["impulse"] = {"success": sizing.success, "message": sizing.message, "impulse_v_s": sizing.impulse_v_s,
                           "peak_m": sizing.peak_m, "pulse_s": pulse_s, "at_s": at_s}
-    kw = {"impulse_v_s": sizing.impulse_v_s, "pulse_s": pulse_s, "at_s": at_s, "duration_s": duration_s,
-          "rate_hz": rate_hz, "band_m": band_m, "hold_s": hold_s}
+    kw: dict[str, Any] = {"impulse_v_s": sizing.impulse_v_s, "pulse_s": pulse_s, "at_s": at_s, "duration_s": duration_s,
+          "rate_hz": rate_hz, "band_m": band_m, "hold_s": hold_s, "start": start}
     cases: dict[str, Any] = {}
     other: hc.Bias = "design" if bias == "levitated" else "levitated"
     for h in THICKNESSES_M:
-        model = hc.plate(h)
+        model = hc.plate(h, rest_gap_m)
         runs = {law: hc.transient(model, hc.recentre(controllers[law], model, bias), **kw)
                 for law in ("mu", "lqr", "lqr-matched") if law in controllers}
         fig = "fig9" if h == hc.DESIGN_THICKNESS_M else "fig10"
         summary["figures"][fig] = str(plot_transients(
             out / f"{fig}_h{h * 1e3:.2f}mm.png", {"mu-synthesis": runs["mu"], "LQR (Q = I, R = I)": runs["lqr"]},
-            f"{'Fig. 9' if fig == 'fig9' else 'Fig. 10'}: h = {h * 1e3:.2f} mm, impulse "
+            f"{'Fig. 9' if fig == 'fig9' else 'Fig. 10'}: h = {h * 1e3:.2f} mm, "
+            f"{f'lift-off from {rest_gap_m * 1e3:.3g} mm at 0 s, ' if start == 'rest' else ''}impulse "
             f"{sizing.impulse_v_s:.4g} V s at {at_s} s", band_m=band_m))
         for law, tr in runs.items():
             cases[_case(law, h)] = {"law": law, "thickness_m": h, "nominal": _transient_dict(tr)}
@@ -156,7 +180,8 @@ def run(out_dir: str | Path, *, trials: int = 20, scheduler: Any = "local", work
                 cases[_case(law, h)][f"nominal_bias_{other}"] = _transient_dict(alt)
     randomisation = Randomisation(sensor_noise_std_m=noise_std_m, initial_gap_offset_m=offset_m,
                                   impulse_jitter_samples=1.0, resistance_drift=resistance_drift,
-                                  resistance_field="resistance_ohm" if resistance_drift > 0 else None)
+                                  resistance_field="resistance_ohm" if resistance_drift > 0 else None,
+                                  rest_gap_jitter_m=rest_gap_jitter_m if start == "rest" else 0.0)
     impulse = ImpulseSpec(sizing.impulse_v_s, pulse_s=pulse_s, at_s=at_s, target="actuators")
     mu_file = summary["mu_design"]["controller_file"]
     for case in cases.values():
@@ -164,9 +189,10 @@ def run(out_dir: str | Path, *, trials: int = 20, scheduler: Any = "local", work
         settings = {} if law == "mu" else summary["mu_design"]["law_settings"][law]
         spec = TrialSpec(model="plate_hasegawa", law="mu" if law == "mu" else "lqr", rate_hz=rate_hz,
                          duration_s=duration_s, impulse=impulse, band_m=band_m, hold_s=hold_s,
-                         overrides={"thickness_m": h}, design_overrides={"thickness_m": hc.DESIGN_THICKNESS_M},
+                         overrides={"thickness_m": h, "drop_gap_m": rest_gap_m},
+                         design_overrides={"thickness_m": hc.DESIGN_THICKNESS_M},
                          bias=bias, law_settings=settings, controller_file=mu_file if law == "mu" else None,
-                         randomisation=randomisation, seed=seed)
+                         randomisation=randomisation, seed=seed, start=start)
         ts = run_trials(spec, trials, scheduler=scheduler, workers=workers,
                         progress=None if progress else (lambda *a: None))
         csv = ts.write_csv(out / f"trials_{law}_h{h * 1e3:.2f}mm.csv")

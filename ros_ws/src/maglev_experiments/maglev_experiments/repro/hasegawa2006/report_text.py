@@ -68,13 +68,24 @@ def _failures(cases: Mapping[str, Any]) -> str:
         ok, bad = t.get("max_drift_success"), t.get("min_drift_failure")
         drift = "" if bad is None else (f"; successes had |resistance drift| <= {_pct3(ok)}, failures "
                                         f">= {_pct3(bad)}")
-        parts.append(f"{name}: failures {kinds}{drift}")
+        lifted = t.get("n_levitated")
+        lift = "" if lifted is None else (f"; {lifted}/{t['n_trials']} lifted to the set point"
+                                          + ("" if t.get("levitated_median_s") is None
+                                             else f" (median {t['levitated_median_s']:.3f} s after the start)"))
+        parts.append(f"{name}: failures {kinds}{drift}{lift}")
     return ("; ".join(parts) + ". Neither law has integral action, so a coil-resistance drift (fixed bias "
-            "voltage: the current and the force change with it) moves the steady gaps, by more than the band "
-            "beyond a drift of a few per cent; the lighter plate needs less force, so the same drift moves it "
-            "less. The paper's LQR difficulty at 0.18 mm (30 %) is not reproduced as such: our LQR fails at "
-            "0.18 mm only by this drift offset. The rig's unmodelled dynamics (above) and LQR's smaller "
-            "margins are the likely cause there.")
+            "voltage: the current and the force change with it), where the trials draw one, moves the steady "
+            "gaps, by more than the band beyond a drift of a few per cent. The paper's LQR difficulty at "
+            "0.18 mm (30 %) is not reproduced by the lift-off itself: the five-mode plate is lifted by both "
+            "laws. The rig's unmodelled dynamics (above) and LQR's smaller margins are the likely cause there.")
+
+
+def _start_text(o: Mapping[str, Any]) -> str:
+    """How the trials start: a lift-off from the supports (sec. 6.3) or at the set point."""
+    if o.get("start", "setpoint") == "rest":
+        return (f"each a levitation: the plate lies on its supports at {o['rest_gap_m'] * 1e3:.3g} mm "
+                f"+- {o['rest_gap_jitter_m'] * 1e3:.3g} mm with the coils off, the law lifts it, the impulse follows")
+    return f"starting levitated, initial gap offsets +-{o['offset_m'] * 1e3:.3g} mm"
 
 
 def _pct3(v: float | None) -> str:
@@ -102,17 +113,19 @@ def _differ(summary: Mapping[str, Any]) -> list[str]:
         "(bias = 'levitated': the bias voltages of the plate on the rig, as the toolkit's file laws do) the "
         "linear loops of both controllers stay stable and well damped on the 0.18 mm plate (nominal runs "
         "above; mu RS peak " f"{summary['mu_design']['rs_peak']:.3g}: the 0.18 mm plate is well inside the "
-        "covered set). What fails in our trials is the steady gap, not the levitation: " + _failures(cases),
+        "covered set). Our trials, case by case: " + _failures(cases),
         f"* Fixed bias (bias = '{other}'): {alt_text}. With the 0.3 mm bias voltages the 40 % lighter plate "
         "is pulled up; neither law has integral action, so it settles away from 5 mm or reaches the magnets "
         "(contact at a 0.5 mm magnet gap, our choice). By the paper's definition (steady state = every gap "
         "5 mm, sec. 6.3) such a run never reaches steady levitation.",
         "* Our choices, not the paper's: magnet and sensor positions (the figure did not survive), the contact "
-        "gap (0.5 mm) and catcher (12 mm), the +-30 V amplifier and 12-bit DAC, the 16-bit ADC, the voltage-"
+        f"gap (0.5 mm), the supports the plate lies on before a lift-off ({o.get('rest_gap_m', 0.012) * 1e3:.3g} mm: "
+        "the gap sensors' range; on the shipped 12 mm catcher the amplifier cannot lift the 0.3 mm plate), "
+        "the +-30 V amplifier and 12-bit DAC, the 16-bit ADC, the voltage-"
         "driven plant with the current loop (k_i = 82.4 V/A) inside the mu controller, the impulse on all "
         "pair voltages (V s over "
         f"{o['pulse_s'] * 1e3:.3g} ms) rather than on the control currents, and the trial randomisation "
-        f"(sensor noise {o['noise_std_m'] * 1e6:.3g} um std, offsets +-{o['offset_m'] * 1e3:.3g} mm, "
+        f"(sensor noise {o['noise_std_m'] * 1e6:.3g} um std, {_start_text(o)}, "
         f"one-sample jitter, resistance +-{100 * o['resistance_drift']:.3g} %).",
         "* The LQR rows are Q = I, R = I in SI units as printed (eq. 18); the paper also says its LQR's 0.3 mm "
         "standard deviation matched mu's (sec. 6.2), which ours does not: the `lqr-matched` rows are the LQR "
@@ -142,8 +155,8 @@ def report_text(summary: Mapping[str, Any]) -> str:
               f"every case; with it the LQR's 0.3 mm centre peak is {_mm(lqr)}.", "",
               "## Paper vs ours", "",
               f"Trials: {o['trials']} per case, seed {o['seed']}, sensor noise {o['noise_std_m'] * 1e6:.3g} um "
-              f"std (eddy-current sensors, < 1 % error over 5 mm, sec. 2), initial gap offsets "
-              f"+-{o['offset_m'] * 1e3:.3g} mm, impulse jitter < 1 sample, coil resistance "
+              f"std (eddy-current sensors, < 1 % error over 5 mm, sec. 2), {_start_text(o)}, "
+              f"impulse jitter < 1 sample, coil resistance "
               f"+-{100 * o['resistance_drift']:.3g} %. 'At 5 mm' = no contact or drop and every gap inside the band "
               "around 5 mm for good (the paper's steady state, sec. 6.3; settling statistics over these); "
               "'steady anywhere' = no contact or drop and every gap inside the band around its own final "

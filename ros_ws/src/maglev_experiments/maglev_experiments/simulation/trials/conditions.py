@@ -13,6 +13,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from maglev_experiments.protocols.base import overlap
+from maglev_experiments.simulation.trials.errors import TrialSpecError
 from maglev_experiments.simulation.trials.spec import ImpulseSpec, TrialSpec
 
 __all__ = ["TrialConditions", "draw_conditions", "pulse_samples"]
@@ -33,6 +34,9 @@ class TrialConditions:
         Start of the impulse, s (``at_s`` plus the jitter).
     sensor_noise_std_m : float
         Standard deviation of the gap noise of this trial, m.
+    rest_gap_m : float or None
+        Lift-off trials: the supports' gap of this trial (the plant's ``drop_gap_m``), m; None when
+        the trial starts at the set point.
     """
 
     index: int
@@ -40,6 +44,7 @@ class TrialConditions:
     initial_gap_offset_m: tuple[float, ...]
     impulse_time_s: float
     sensor_noise_std_m: float
+    rest_gap_m: float | None = None
 
     def to_dict(self) -> dict[str, object]:
         """JSON-able form."""
@@ -48,10 +53,13 @@ class TrialConditions:
         return d
 
 
-def draw_conditions(spec: TrialSpec, index: int, n_channels: int) -> tuple[TrialConditions, np.ndarray]:
+def draw_conditions(spec: TrialSpec, index: int, n_channels: int,
+                    rest_gap_m: float | None = None) -> tuple[TrialConditions, np.ndarray]:
     """Conditions of trial ``index`` and its gap noise, shape (n_samples + 1, n_channels), m.
 
-    Draw order: resistance drift, initial offsets (n_channels), impulse jitter, noise.
+    ``rest_gap_m``: the nominal supports' gap (m) of a lift-off spec (``spec.start == "rest"``).
+    Draw order: resistance drift, initial offsets (n_channels), impulse jitter, noise, the supports'
+    gap (last, so the conditions of set-point trials are those drawn before it existed).
     """
     r = spec.randomisation
     rng = np.random.default_rng([spec.seed, index])
@@ -59,12 +67,16 @@ def draw_conditions(spec: TrialSpec, index: int, n_channels: int) -> tuple[Trial
     offsets = r.initial_gap_offset_m * rng.uniform(-1.0, 1.0, n_channels)
     jitter_s = r.impulse_jitter_samples * spec.dt_s * float(rng.uniform(0.0, 1.0))
     noise = r.sensor_noise_std_m * rng.standard_normal((spec.n_samples + 1, n_channels))
+    rest_jitter_m = r.rest_gap_jitter_m * float(rng.uniform(-1.0, 1.0))
+    if spec.start == "rest" and rest_gap_m is None:
+        raise TrialSpecError("start", "a lift-off trial needs the nominal supports' gap (rest_gap_m)")
     conditions = TrialConditions(
         index=index,
         resistance_scale=scale,
         initial_gap_offset_m=tuple(float(v) for v in offsets),
         impulse_time_s=spec.impulse.at_s + jitter_s,
         sensor_noise_std_m=r.sensor_noise_std_m,
+        rest_gap_m=rest_gap_m + rest_jitter_m if spec.start == "rest" and rest_gap_m is not None else None,
     )
     return conditions, noise
 

@@ -63,6 +63,9 @@ class TrialResult:
         its own final value (the mean of the last ``hold_s``) for good.
     final_offset_m : float
         Largest |final gap - set point| over the channels (final: the mean of the last ``hold_s``), m.
+    levitated_s : float or None
+        Lift-off trials: when every gap first came inside the band around the set point, s (None:
+        never, or the trial started at the set point).
     """
 
     conditions: TrialConditions
@@ -75,6 +78,7 @@ class TrialResult:
     message: str
     steady: bool = False
     final_offset_m: float = float("nan")
+    levitated_s: float | None = None
     elapsed_s: float = field(default=0.0, compare=False)
     process_id: int = field(default=0, compare=False)
     compiled_loop: bool = field(default=False, compare=False)
@@ -90,7 +94,7 @@ class TrialResult:
             "failure": None if self.failure is None else self.failure.value,
             "settling_time_s": self.settling_time_s, "peak_deviation_m": self.peak_deviation_m,
             "final_rms_m": self.final_rms_m, "fault_time_s": self.fault_time_s, "message": self.message,
-            "steady": self.steady, "final_offset_m": self.final_offset_m,
+            "steady": self.steady, "final_offset_m": self.final_offset_m, "levitated_s": self.levitated_s,
             "elapsed_s": self.elapsed_s, "process_id": self.process_id, "compiled_loop": self.compiled_loop,
         }
 
@@ -174,16 +178,26 @@ def nominal(spec: TrialSpec) -> Nominal:
     return _NOMINAL[key]
 
 
-def _plant(spec: TrialSpec, model: PlantModel, scale: float) -> PlantModel:
+def _plant(spec: TrialSpec, model: PlantModel, conditions: TrialConditions) -> PlantModel:
+    """The nominal plant with this trial's coil resistance and supports' gap."""
+    changed: dict[str, float | tuple[float, ...]] = {}
     name = spec.randomisation.resistance_field
-    if name is None or scale == 1.0:
-        return model
-    value = getattr(model.params, name)
-    values = value if isinstance(value, tuple) else (value,)
-    if any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in values):
-        raise TrialSpecError("randomisation.resistance_field", f"{name!r} of {spec.model} is not numeric")
-    drifted = tuple(float(v) * scale for v in values)  # one drift for every coil (common temperature)
-    return load_model(spec.model, model.params, {name: drifted if isinstance(value, tuple) else drifted[0]})
+    if name is not None and conditions.resistance_scale != 1.0:
+        value = getattr(model.params, name)
+        values = value if isinstance(value, tuple) else (value,)
+        if any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in values):
+            raise TrialSpecError("randomisation.resistance_field", f"{name!r} of {spec.model} is not numeric")
+        drifted = tuple(float(v) * conditions.resistance_scale for v in values)  # one drift: common temperature
+        changed[name] = drifted if isinstance(value, tuple) else drifted[0]
+    if conditions.rest_gap_m is not None and conditions.rest_gap_m != model.params.drop_gap_m:
+        changed["drop_gap_m"] = conditions.rest_gap_m
+    return load_model(spec.model, model.params, changed) if changed else model
+
+
+def _levitated_s(gap_m: np.ndarray, setpoint_m: np.ndarray, dt_s: float, band_m: float) -> float | None:
+    """First time every gap is inside ``set point +- band_m`` (a lift-off reached the set point), s."""
+    inside = np.flatnonzero(np.abs(gap_m - setpoint_m[None, :]).max(axis=1) <= band_m)
+    return float(inside[0] * dt_s) if inside.size else None
 
 
 def run_trial(spec: TrialSpec, index: int) -> TrialResult:
@@ -193,9 +207,13 @@ def run_trial(spec: TrialSpec, index: int) -> TrialResult:
     started = time.perf_counter()
     compiled_before = compiled_signatures()
     nom = nominal(spec)
-    conditions, noise = draw_conditions(spec, int(index), nom.model.n_channels)
-    plant = _plant(spec, nom.model, conditions.resistance_scale)
-    x0 = plant.displaced_state(plant.equilibrium()[0], conditions.initial_gap_offset_m)
+    rest_gap_m = float(nom.model.params.drop_gap_m) if spec.start == "rest" else None
+    conditions, noise = draw_conditions(spec, int(index), nom.model.n_channels, rest_gap_m)
+    plant = _plant(spec, nom.model, conditions)
+    if spec.start == "rest":
+        x0 = plant.rest_state()
+    else:
+        x0 = plant.displaced_state(plant.equilibrium()[0], conditions.initial_gap_offset_m)
     n, dt = spec.n_samples, spec.dt_s
     pulse = pulse_samples(spec.impulse, conditions.impulse_time_s, dt, n)
     zero = np.zeros(n)
@@ -220,8 +238,13 @@ def run_trial(spec: TrialSpec, index: int) -> TrialResult:
     else:
         fault_s, failure, settle_s = None, None, s.settling_time_s
         msg = f"settled within +-{spec.band_m:.3g} m after {settle_s:.4f} s"
+    levitated_s = (_levitated_s(outcome.gap_m, nom.setpoint_m, dt, spec.band_m) if spec.start == "rest"
+                   else None)
+    if spec.start == "rest" and levitated_s is None:
+        msg += "; never reached the set point after lift-off"
     return TrialResult(conditions, failure is None, failure, settle_s, s.peak_deviation_m, s.final_rms_m,
-                       fault_s, msg, steady, moving.final_offset_m, elapsed_s=time.perf_counter() - started,
+                       fault_s, msg, steady, moving.final_offset_m, levitated_s,
+                       elapsed_s=time.perf_counter() - started,
                        process_id=os.getpid(), compiled_loop=compiled_signatures() > compiled_before)
 
 

@@ -98,6 +98,9 @@ class Randomisation:
     resistance_field : str or None
         The model parameter holding the coil resistance (e.g. ``"resistance_ohm"``); needed when
         ``resistance_drift > 0``.
+    rest_gap_jitter_m : float
+        Lift-off trials (``TrialSpec.start = "rest"``): half-width of the uniform variation of the
+        supports' gap (the model's ``drop_gap_m``) from trial to trial, m; 0 otherwise.
     """
 
     sensor_noise_std_m: float = 0.0
@@ -105,8 +108,10 @@ class Randomisation:
     impulse_jitter_samples: float = 0.0
     resistance_drift: float = 0.0
     resistance_field: str | None = None
+    rest_gap_jitter_m: float = 0.0
 
     def __post_init__(self) -> None:
+        _finite("randomisation.rest_gap_jitter_m", self.rest_gap_jitter_m, nonnegative=True)
         _finite("randomisation.sensor_noise_std_m", self.sensor_noise_std_m, nonnegative=True)
         _finite("randomisation.initial_gap_offset_m", self.initial_gap_offset_m, nonnegative=True)
         _finite("randomisation.impulse_jitter_samples", self.impulse_jitter_samples, nonnegative=True)
@@ -164,6 +169,11 @@ class TrialSpec:
     bias : {"levitated", "design"}
         Operating point of a law designed on another plant: ``"levitated"`` re-centres it on the
         simulated plant's equilibrium (its bias voltages), ``"design"`` keeps the design plant's.
+    start : {"setpoint", "rest"}
+        Where a trial starts: at the set point (moved by ``randomisation.initial_gap_offset_m``), or
+        at rest on the supports with the coils off (``"rest"``, Hasegawa 6.3: a trial is a
+        levitation; the supports are the catcher, at the model's ``drop_gap_m``, which
+        ``overrides`` may set), so the law first lifts the body and the impulse comes after.
     randomisation : Randomisation
     seed : int
         Non-negative campaign seed.
@@ -184,6 +194,7 @@ class TrialSpec:
     design_overrides: Pairs | Mapping[str, Any] | None = None
     bias: str = "levitated"
     success_criterion: str = "setpoint"
+    start: str = "setpoint"
     randomisation: Randomisation = field(default_factory=Randomisation)
     seed: int = 0
 
@@ -194,6 +205,8 @@ class TrialSpec:
         if self.success_criterion not in ("setpoint", "steady"):
             raise TrialSpecError("success_criterion",
                                  f"must be 'setpoint' or 'steady', not {self.success_criterion!r}")
+        if self.start not in ("setpoint", "rest"):
+            raise TrialSpecError("start", f"must be 'setpoint' or 'rest', not {self.start!r}")
         if self.bias not in ("levitated", "design"):
             raise TrialSpecError("bias", f"must be 'levitated' or 'design', not {self.bias!r}")
         object.__setattr__(self, "law_settings", _pairs("law_settings", self.law_settings))
@@ -202,6 +215,11 @@ class TrialSpec:
         if not isinstance(self.randomisation, Randomisation):
             raise TrialSpecError("randomisation",
                                  f"must be a Randomisation, not {type(self.randomisation).__name__}")
+        if self.start == "rest" and self.randomisation.initial_gap_offset_m > 0:
+            raise TrialSpecError("randomisation.initial_gap_offset_m",
+                                 "must be 0 when start = 'rest' (the body starts on its supports)")
+        if self.start == "setpoint" and self.randomisation.rest_gap_jitter_m > 0:
+            raise TrialSpecError("randomisation.rest_gap_jitter_m", "applies to start = 'rest' only")
         _finite("rate_hz", self.rate_hz, positive=True)
         _finite("duration_s", self.duration_s, positive=True)
         _finite("band_m", self.band_m, positive=True)

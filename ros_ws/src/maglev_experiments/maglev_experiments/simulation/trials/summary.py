@@ -40,6 +40,8 @@ class TrialSummary:
     n_steady: int = 0
     steady_rate: float = 0.0
     final_offset_median_m: float | None = None
+    n_levitated: int | None = None  # lift-off trials: how many reached the set point at all
+    levitated_median_s: float | None = None  # ... and when, from the start (median), s
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able form."""
@@ -47,12 +49,13 @@ class TrialSummary:
 
 
 def summarise(results: Sequence[TrialResult]) -> TrialSummary:
-    """Summary of ``results`` (at least one)."""
+    """Summary of ``results`` (at least one); the lift-off counts when any trial started at rest."""
     if not results:
         raise TrialSpecError("results", "needs at least one trial")
     settle = np.array([r.settling_time_s for r in results if r.success], dtype=float)
     failures = {reason.value: sum(r.failure is reason for r in results) for reason in FailureReason}
     n_ok = int(settle.size)
+    lift_off = any(r.conditions.rest_gap_m is not None for r in results)
 
     def stat(values: np.ndarray, q: float | None) -> float | None:
         if values.size == 0:
@@ -72,11 +75,15 @@ def summarise(results: Sequence[TrialResult]) -> TrialSummary:
         n_steady=sum(bool(r.steady) for r in results),
         steady_rate=sum(bool(r.steady) for r in results) / len(results),
         final_offset_median_m=stat(np.array([r.final_offset_m for r in results if r.steady]), 50.0),
+        n_levitated=sum(r.levitated_s is not None for r in results) if lift_off else None,
+        levitated_median_s=stat(np.array([r.levitated_s for r in results if r.levitated_s is not None]), 50.0)
+        if lift_off else None,
     )
 
 
 _CSV_FIELDS = ("index", "success", "failure", "settling_time_s", "peak_deviation_m", "final_rms_m",
-               "steady", "final_offset_m", "fault_time_s", "resistance_scale", "impulse_time_s", "sensor_noise_std_m")
+               "steady", "final_offset_m", "fault_time_s", "resistance_scale", "impulse_time_s", "sensor_noise_std_m",
+               "rest_gap_m", "levitated_s")
 
 
 @dataclass(frozen=True)
@@ -111,7 +118,8 @@ class TrialSet:
                        _cell(r.settling_time_s), repr(r.peak_deviation_m), repr(r.final_rms_m),
                        int(r.steady), repr(r.final_offset_m), _cell(r.fault_time_s),
                        repr(c.resistance_scale), repr(c.impulse_time_s),
-                       repr(c.sensor_noise_std_m), *map(repr, c.initial_gap_offset_m)]
+                       repr(c.sensor_noise_std_m), _cell(c.rest_gap_m), _cell(r.levitated_s),
+                       *map(repr, c.initial_gap_offset_m)]
                 writer.writerow(row)
         return out
 
