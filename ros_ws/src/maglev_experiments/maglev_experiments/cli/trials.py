@@ -196,7 +196,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                    help="where a trial starts: levitated at the set point (default), or at rest on the supports "
                    "(the model's drop_gap_m; --set drop_gap_m=... moves them) with the coils off, so the law lifts it")
     r.add_argument("--rest-jitter-m", type=real("m", ge=0), default=0.0, metavar="M",
-                   help="--start rest: half-width of the uniform variation of the supports' gap per trial, m (default 0)")
+                   help="--start rest: half-width of the uniform variation of the supports' gap per trial, m "
+                   "(default 0)")
     r.add_argument("--jitter", action="store_true", help="delay the pulse by U[0, 1) sample periods")
     r.add_argument("--resistance-drift", type=real("", ge=0, le=0.05), default=0.0, metavar="F",
                    help="half-width of the uniform relative coil-resistance drift, fraction <= 0.05 (default 0)")
