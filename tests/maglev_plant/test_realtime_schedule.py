@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from maglev_plant.realtime import MAX_BURST, WARN_PERIOD_S, RealtimeSchedule, first_due_s
+from maglev_plant.realtime import MAX_BURST, WARN_PERIOD_S, RealtimeSchedule
 
 
 def test_on_time_samples_are_not_overruns() -> None:
@@ -86,18 +86,3 @@ def test_overruns_leave_the_window_a_second_after_they_happened() -> None:
         s.record(k * 1e-3)
     assert not s.behind and s.holds_rate and s.overruns == 10  # the total stays
 
-
-def test_first_sample_is_due_a_lead_after_the_timers_first_tick_from_now() -> None:
-    # the timer ticked nominally at 100.0 s (period 1 ms) and the node spins 2.5 periods later
-    assert first_due_s(100.0, 1e-3, 100.0025, 150e-6) == pytest.approx(100.003 + 150e-6)
-    # a tick exactly now is the first one (its sample is due a lead after it)
-    assert first_due_s(100.0, 1e-3, 100.002, 0.0) == pytest.approx(100.002)
-    # a nominal tick in the future (an early first callback) is taken as it is
-    assert first_due_s(100.0, 2e-4, 99.9999, 50e-6) == pytest.approx(100.0 + 50e-6)
-
-
-@pytest.mark.parametrize(("period_s", "lead_s", "bad"), [(0.0, 0.0, "period_s"), (1e-3, -1e-6, "lead_s"),
-                                                          (math.nan, 0.0, "period_s"), (1e-3, math.inf, "lead_s")])
-def test_first_due_refuses_a_bad_period_or_lead_naming_it(period_s: float, lead_s: float, bad: str) -> None:
-    with pytest.raises(ValueError, match=bad):
-        first_due_s(0.0, period_s, 0.0, lead_s)

@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -213,34 +212,59 @@ def test_forcing_peer_is_counted_silent_only_once_it_has_sent_a_force(ros_contex
         node.destroy_node()
 
 
-def test_realtime_timer_runs_on_the_steady_clock_and_the_schedule_on_its_ticks(ros_context) -> None:
-    """On the ROS (system) clock the timer drifted against the monotonic schedule until every sample
-    of a 1 kHz rig started a period late; the schedule also follows the timer's own phase."""
-    from rclpy.clock import ClockType
-    from rclpy.timer import TimerInfo
+def test_a_realtime_plant_is_paced_by_its_metronome_thread_which_ends_with_the_node(ros_context) -> None:
+    """The samples run on the executor's thread, paced by a thread that ends with the node."""
+    import threading
 
-    lead_s = 120e-6
+
     plant = PlantNode(context=ros_context, parameter_overrides=[
-        Parameter("mode", value="realtime"), Parameter("rate_hz", value=2000.0),
-        Parameter("realtime_timer_lead_s", value=lead_s)])
+        Parameter("mode", value="realtime"), Parameter("rate_hz", value=1000.0), Parameter("duration_s", value=0.2)])
+    ex = make_executor(ros_context)
+    ex.add_node(plant)
+    computed_on: set[int] = set()
+    plant.on_sample = lambda _index: computed_on.add(threading.get_ident())
     try:
-        sample_timers = [t for t in plant.timers if t.timer_period_ns == 500_000]
-        assert len(sample_timers) == 1 and sample_timers[0].clock.clock_type == ClockType.STEADY_TIME
-        # a first callback 10.3 periods after the timer's nominal tick (the node spun late)
-        before_s = time.monotonic()
-        tick_ns = time.monotonic_ns() - 5_150_000
-        plant._on_timer(TimerInfo(expected_call_time=tick_ns, actual_call_time=tick_ns,
-                                  clock_type=ClockType.STEADY_TIME))
-        after_s = time.monotonic()
-        assert plant.schedule is not None
-        first_tick_s = plant.schedule.start_s - lead_s  # the timer's first tick after the callback began
-        periods = (first_tick_s - tick_ns * 1e-9) / 5e-4
-        assert periods == pytest.approx(round(periods), abs=1e-5) and round(periods) >= 11
-        assert before_s < first_tick_s <= after_s + 5e-4
+        assert spin_until(ex, lambda: plant.finished, timeout_s=60.0, wake=plant.finished_future)
+        assert plant.metronome is not None and plant.sim.index == 200
+        assert computed_on == {threading.get_ident()}  # the executor's (this) thread, never the metronome's
+        report = plant.realtime_report()
+        assert report is not None and report["samples"] == 200
     finally:
+        ex.shutdown()
         plant.destroy_node()
+    assert plant.metronome is not None and not plant.metronome.running
+    assert not [t for t in threading.enumerate() if t.name.startswith("metronome")]
 
 
 def test_a_negative_timer_lead_is_refused(ros_context) -> None:
-    with pytest.raises(MaglevPlantError, match="realtime_timer_lead_s"):
-        PlantNode(context=ros_context, parameter_overrides=[Parameter("realtime_timer_lead_s", value=-1e-4)])
+    with pytest.raises(MaglevPlantError, match="realtime_lead_s"):
+        PlantNode(context=ros_context, parameter_overrides=[Parameter("realtime_lead_s", value=-1e-4)])
+
+
+def test_a_realtime_plant_takes_its_commands_in_process_and_a_lockstep_plant_refuses(ros_context) -> None:
+    from maglev_plant.graph_contract import COIL_COMMAND, Unpublished, publisher
+
+    lockstep = PlantNode(context=ros_context, node_name="lockstep_plant")
+    try:
+        with pytest.raises(MaglevPlantError, match="lock-step"):
+            lockstep.take_commands_in_process()
+    finally:
+        lockstep.destroy_node()
+    plant = PlantNode(context=ros_context, parameter_overrides=[Parameter("mode", value="realtime")])
+    sender = rclpy.create_node("local_controller", context=ros_context)
+    try:
+        topic = plant.resolve_topic_name(COIL_COMMAND.name)
+        assert len(plant.get_subscriptions_info_by_topic(topic)) == 1
+        plant.take_commands_in_process()
+        assert plant.get_subscriptions_info_by_topic(topic) == []
+        out, pub = Unpublished(sender), publisher(sender, COIL_COMMAND)
+        header = (0, "")
+        value = plant.sim.command_eq[0] + 0.125
+        # held inside the publishing call: no executor, no DDS delivery
+        out.publish(pub, COIL_COMMAND.wire.encode_values((header, 0, plant.command_mode, [value])))
+        assert plant._held_command.tolist() == [value]
+        out.publish(pub, COIL_COMMAND.wire.encode_values((header, 1, plant.command_mode, [math.nan])))
+        assert plant._held_command.tolist() == [value]  # a non-finite command is refused as ever
+    finally:
+        sender.destroy_node()
+        plant.destroy_node()

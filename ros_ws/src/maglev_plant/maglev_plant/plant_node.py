@@ -35,11 +35,9 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from maglev_interfaces.msg import CoilCommand, PlantEvent
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.task import Future
-from rclpy.timer import TimerInfo
 
 from maglev_plant.errors import MaglevPlantError
 from maglev_plant.finite import all_finite
@@ -56,10 +54,12 @@ from maglev_plant.graph_contract import (
     publisher,
     subscription,
 )
+from maglev_plant.local_delivery import local_delivery
+from maglev_plant.metronome import Metronome
 from maglev_plant.models import load_model
 from maglev_plant.models.base import PlantEvent as PlantEventKind
 from maglev_plant.process import EXIT_FAULT
-from maglev_plant.realtime import RealtimeReport, RealtimeSchedule, first_due_s
+from maglev_plant.realtime import RealtimeReport, RealtimeSchedule
 from maglev_plant.rig_claim import Claim
 from maglev_plant.rig_claim_ros import ClaimWatcher
 from maglev_plant.ros_spin import run_node_process
@@ -83,16 +83,14 @@ FLUSH_ON_EXIT_S = 0.3
 DIAGNOSTICS_PERIOD_S = 1.0
 _NO_EVENT = PlantEventKind.NONE  # (an enum member looked up on its class costs a Python call)
 
-#: A realtime timer fires at the sample rate up to this rate (above it, at this rate, computing every
-#: due sample per callback). At the sample rate each sample starts within the timer's latency of its
-#: due time; a slower timer made every sample of a 5 kHz rig start up to 2.5 periods late by design
-#: (a 2 kHz cap: 89 % overruns at 5 kHz, 41 % with the timer at the rate, beside a test suite).
-MAX_TIMER_RATE_HZ = 20000.0
-#: Default of ``realtime_timer_lead_s``: the realtime timer fires this long before each sample is due
-#: and the callback waits out what is left, so the executor's dispatch latency (an EventsExecutor
-#: timer's callback starts 124 us after its nominal time at the median here, 149 us at the 90th
-#: percentile, 187 us at the 99th, at 5 kHz) is not spent out of the sample's period.
-REALTIME_TIMER_LEAD_S = 150e-6
+#: Default of ``realtime_lead_s``: the metronome (:mod:`maglev_plant.metronome`) posts each tick
+#: this long before its sample is due and the tick waits out what is left, so the executor's dispatch
+#: latency (a task posted from another thread started 38 us later at the median here, 61 us at the
+#: 90th percentile, 88 us at the 99th, at 5 kHz) is not spent out of the sample's period.
+REALTIME_LEAD_S = 60e-6
+#: A realtime plant's metronome starts on the first call of a timer this long after the node is
+#: made, i.e. once it spins (the schedule's sample 1 is due one period after that call), s.
+REALTIME_START_POLL_S = 1e-3
 
 
 def time_of_ns(stamp_ns: int) -> Time:
@@ -132,18 +130,18 @@ class PlantNode(Node):
                                   "only (1 = every sample); gap and coil_current always go out every sample",
                                   read_only=True)
         self.peer_timeout_s = d("peer_timeout_s", 3.0, "Lock-step: a peer silent this long is a PEER_TIMEOUT, s")
-        self.timer_lead_s = d("realtime_timer_lead_s", REALTIME_TIMER_LEAD_S,
-                              "Realtime: the sample timer fires this long before each sample is due (the "
-                              "executor's dispatch latency; the callback waits out the rest), s", read_only=True)
+        self.lead_s = d("realtime_lead_s", REALTIME_LEAD_S,
+                              "Realtime: each sample's tick is handed to the executor this long before the "
+                              "sample is due (the dispatch latency; the tick waits out the rest), s", read_only=True)
         if self.mode not in ("lockstep", "realtime"):
             raise MaglevPlantError(f"mode must be 'lockstep' or 'realtime', not {self.mode!r}")
         if self.state_decimation < 1:
             raise MaglevPlantError(f"state_decimation must be an integer >= 1, not {self.state_decimation}")
         for name, value in (("rate_hz", rate_hz), ("peer_timeout_s", self.peer_timeout_s),
-                            ("duration_s", self.duration_s), ("realtime_timer_lead_s", self.timer_lead_s)):
-            may_be_zero = name in ("duration_s", "realtime_timer_lead_s")
+                            ("duration_s", self.duration_s), ("realtime_lead_s", self.lead_s)):
+            may_be_zero = name in ("duration_s", "realtime_lead_s")
             if not (math.isfinite(value) and value >= 0.0) or (not may_be_zero and value == 0.0):
-                allowed = {"duration_s": ">= 0 (0 = never stop)", "realtime_timer_lead_s": ">= 0"}.get(name, "> 0")
+                allowed = {"duration_s": ">= 0 (0 = never stop)", "realtime_lead_s": ">= 0"}.get(name, "> 0")
                 raise MaglevPlantError(f"{name} must be a finite number {allowed}, not {value!r}")
         self.add_on_set_parameters_callback(self._validate_parameters)
 
@@ -179,6 +177,7 @@ class PlantNode(Node):
         # experiment node arms once that parameter call has answered, over 3 s later on a loaded machine.
         self._force_heard = False
         self.schedule: RealtimeSchedule | None = None
+        self.metronome: Metronome | None = None
 
         self.pub_gap = publisher(self, GAP)
         self.pub_current = publisher(self, COIL_CURRENT)
@@ -186,16 +185,16 @@ class PlantNode(Node):
         self.pub_event = publisher(self, PLANT_EVENTS)
         self.pub_clock = publisher(self, CLOCK)
         self.pub_diagnostics = publisher(self, DIAGNOSTICS)
-        subscription(self, COIL_COMMAND, self._on_command, raw=True)
+        self._command_input = subscription(self, COIL_COMMAND, self._on_command, raw=True)
         subscription(self, FORCE, self._on_force, raw=True)
         self.claim = Claim.new(self.get_fully_qualified_name(), model_name, self.mode, rate_hz)
         self.claims = ClaimWatcher(self, self._on_second_plant, own=self.claim)
         self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
         if self.mode == "realtime":
-            # On the steady clock, as the schedule: on the ROS (system) clock the ticks drifted against
-            # the schedule (tens of ppm here) until every sample of a 1 kHz rig started a period late.
-            self.create_timer(1.0 / min(rate_hz, MAX_TIMER_RATE_HZ), self._on_timer,
-                              clock=Clock(clock_type=ClockType.STEADY_TIME))
+            # The samples are paced by a thread of their own and computed on the executor's thread
+            # (maglev_plant.metronome: an executor timer was late by its own latency and cost a third
+            # of a core at 5 kHz); this timer only starts it once the node spins.
+            self._start_timer = self.create_timer(REALTIME_START_POLL_S, self._start_realtime)
             self._publish(self.sim.sample())
         else:
             self._last_progress_index = -1
@@ -205,6 +204,21 @@ class PlantNode(Node):
             f"{model_name} ({model.source}) at {rate_hz:g} Hz, {self.mode}; gap setpoint "
             f"{model.gaps_m(model.equilibrium()[0])[0] * 1e3:.3f} mm"
         )
+
+    def take_commands_in_process(self) -> None:
+        """Realtime: take ``coil_command`` from the controller's publisher in this process
+        (:mod:`maglev_plant.local_delivery`), no longer through DDS, as the controller takes its inputs
+        (``ControllerNode.take_inputs_in_process``): the command is then held inside the controller's
+        publishing call, itself inside this plant's, and the DDS delivery a sample (an executor
+        callback on the realtime loop's thread) is gone. Commands of a controller in another process no
+        longer reach this plant. Lock-step cannot: its next sample would nest in the controller's call."""
+        if self.mode != "realtime":
+            raise MaglevPlantError("take_commands_in_process: a lock-step plant advances on the command, and "
+                                   "its next sample would run inside the controller's publishing call")
+        if self._command_input is not None:
+            self.destroy_subscription(self._command_input)
+            self._command_input = None
+            local_delivery(self.context).listen(self.resolve_topic_name(COIL_COMMAND.name), self._on_command)
 
     @property
     def finished(self) -> bool:
@@ -287,30 +301,47 @@ class PlantNode(Node):
         self._advance()
         self._waiting_since_s = time.monotonic()
 
-    def _on_timer(self, info: TimerInfo) -> None:
-        now = time.monotonic()
+    def _start_realtime(self) -> None:
+        self.destroy_timer(self._start_timer)
+        executor = self.executor
+        if executor is None or self.metronome is not None or self.finished:
+            return
+        schedule = self.schedule = RealtimeSchedule(self.sim.rate_hz, time.monotonic() + self.sim.dt_s)
+        self.metronome = Metronome(lambda: schedule.due_time_s(schedule.next_index),
+                                   lambda: executor.create_task(self._on_tick), lead_s=self.lead_s,
+                                   name=f"metronome {self.get_fully_qualified_name()}")
+        self.metronome.start()
+
+    def _on_tick(self) -> None:
+        """One tick of the metronome, on the executor's thread: every sample due by now."""
         schedule = self.schedule
-        if schedule is None:  # the timer counts from its creation, maybe long before the node spins
-            tick_s = info.expected_call_time.nanoseconds * 1e-9  # (steady clock: time.monotonic's)
-            start_s = first_due_s(tick_s, 1.0 / min(self.sim.rate_hz, MAX_TIMER_RATE_HZ), now, self.timer_lead_s)
-            schedule = self.schedule = RealtimeSchedule(self.sim.rate_hz, start_s)
-        wait_s = schedule.due_time_s(schedule.next_index) - now
-        if 0.0 < wait_s <= self.timer_lead_s:  # the tick came early by design: wait for the due time
-            while time.monotonic() < now + wait_s:
-                pass
-            now = time.monotonic()
-        for _ in range(schedule.due(now)):
+        metronome = self.metronome
+        if schedule is None or metronome is None:
+            return
+        try:
             if self.finished:
+                metronome.stop(timeout_s=0.0)
                 return
-            schedule.record(time.monotonic())
-            self._advance()
-        if schedule.warning_due(now):
-            report = schedule.report(now)
-            what = ("cannot hold" if not report.holds_rate else "is behind at")
-            self._event(PlantEvent.BEHIND_SCHEDULE, -1,
-                        f"realtime {what} {schedule.rate_hz:g} Hz: {report.achieved_rate_hz:.0f} samples/s over the "
-                        f"last second, {report.overruns} of {report.samples} samples late by more than a period "
-                        f"(worst {report.max_lateness_s * 1e3:.1f} ms)")
+            now = time.monotonic()
+            wait_s = schedule.due_time_s(schedule.next_index) - now
+            if 0.0 < wait_s <= self.lead_s:  # the tick came early by design: wait for the due time
+                while time.monotonic() < now + wait_s:
+                    pass
+                now = time.monotonic()
+            for _ in range(schedule.due(now)):
+                if self.finished:
+                    return
+                schedule.record(time.monotonic())
+                self._advance()
+            if schedule.warning_due(now):
+                report = schedule.report(now)
+                what = ("cannot hold" if not report.holds_rate else "is behind at")
+                self._event(PlantEvent.BEHIND_SCHEDULE, -1,
+                            f"realtime {what} {schedule.rate_hz:g} Hz: {report.achieved_rate_hz:.0f} samples/s "
+                            f"over the last second, {report.overruns} of {report.samples} samples late by more "
+                            f"than a period (worst {report.max_lateness_s * 1e3:.1f} ms)")
+        finally:
+            metronome.taken()
 
     def _resend_if_stalled(self) -> None:
         if self.finished:
@@ -405,6 +436,9 @@ class PlantNode(Node):
             self.get_logger().warning(f"sample {self.sim.index}: {detail}")
 
     def destroy_node(self) -> None:
+        metronome = getattr(self, "metronome", None)  # (a failed __init__)
+        if metronome is not None:
+            metronome.stop()
         self.on_exit()
         super().destroy_node()
 

@@ -1,7 +1,7 @@
 """Realtime pacing of a plant, honest about time (ROS-free).
 
-Sample ``k`` of a realtime run is due at ``t0 + k / rate_hz`` on the monotonic clock. A timer
-callback asks :meth:`RealtimeSchedule.due` how many samples are due now and computes them all
+Sample ``k`` of a realtime run is due at ``t0 + k / rate_hz`` on the monotonic clock. Each tick
+(:mod:`maglev_plant.metronome`) asks :meth:`RealtimeSchedule.due` how many samples are due now and computes them all
 (plant time stays wall time; the held command is what a real DSP that overran would apply).
 Each sample records its lateness: the time between its due time and the moment its
 computation started. A sample later than one period is an *overrun*. When the schedule is behind
@@ -21,22 +21,6 @@ WARN_PERIOD_S = 1.0
 #: Samples computed in one timer callback at most, so a plant far behind still serves its
 #: subscriptions, services and stop signal between bursts.
 MAX_BURST = 200
-
-
-def first_due_s(tick_s: float, period_s: float, now_s: float, lead_s: float) -> float:
-    """When the first sample of a run starting at ``now_s`` is due (monotonic clock, s).
-
-    ``tick_s`` is any nominal tick time of a periodic timer of ``period_s``; samples are due a
-    ``lead_s`` after the timer's ticks, starting from its first tick after ``now_s``. Tied to the
-    timer's own phase, each tick's sample is due just after the tick can have been dispatched
-    (a schedule started at an arbitrary instant put every sample up to a period after its tick).
-    """
-    if not (math.isfinite(period_s) and period_s > 0):
-        raise ValueError(f"period_s: must be a positive finite time, not {period_s!r}")
-    if not (math.isfinite(lead_s) and lead_s >= 0):
-        raise ValueError(f"lead_s: must be a finite time >= 0, not {lead_s!r}")
-    ticks_ahead = max(0, math.ceil((now_s - tick_s) / period_s - 1e-9))
-    return tick_s + ticks_ahead * period_s + lead_s
 
 
 @dataclass(frozen=True)

@@ -44,7 +44,8 @@ class GraphOptions:
     state_decimation: int = 1  # plant_state and /clock on every N-th sample
     record_gaps: bool = True
     #: The controller takes gap and coil_current from the plant's publishers in this process
-    #: (ControllerNode.take_inputs_in_process); False: through DDS, as from another process.
+    #: (ControllerNode.take_inputs_in_process), and a realtime plant its coil_command from the
+    #: controller's (PlantNode.take_commands_in_process); False: through DDS, as from another process.
     local_inputs: bool = True
 
     def __post_init__(self) -> None:
@@ -146,6 +147,8 @@ def build_rig(options: GraphOptions, context: Context, *, wait_for_force: bool,
     )
     if options.local_inputs:
         controller.take_inputs_in_process()
+        if options.mode == "realtime":  # (lock-step: the plant's next sample would nest in the call)
+            plant.take_commands_in_process()
     return plant, controller
 
 
