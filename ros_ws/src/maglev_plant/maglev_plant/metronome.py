@@ -1,4 +1,5 @@
-"""A thread that keeps a realtime plant's time and hands each due sample to the executor (ROS-free).
+"""A thread that keeps a realtime plant's time and hands each due sample to the executor, and the
+pacing built on it (ROS-free: the executor comes in as a ``post`` function).
 
 Why not an executor timer: here an ``EventsExecutor`` timer's callback started 124 us after its
 nominal time at the median (187 us at the 99th percentile, at 5 kHz), and the timer cost 65-118 us
@@ -23,7 +24,9 @@ import threading
 import time
 from collections.abc import Callable
 
-__all__ = ["SPIN_S", "Metronome"]
+from maglev_plant.realtime import RealtimeReport, RealtimeSchedule
+
+__all__ = ["SPIN_S", "Metronome", "RealtimePacer"]
 
 #: The last stretch before a post is waited out by yielding (``time.sleep(0)``) instead of a timed
 #: wait, whose wake-up comes up to the kernel's timer slack (50 us) late; s.
@@ -98,3 +101,77 @@ class Metronome:
             except Exception:  # the executor is gone: nothing to pace any more
                 return
             self.posts += 1
+
+
+class RealtimePacer:
+    """A realtime plant's pacing: its :class:`~maglev_plant.realtime.RealtimeSchedule`, its
+    :class:`Metronome`, and the tick that computes the samples due (on the executor's thread).
+
+    Parameters
+    ----------
+    rate_hz, lead_s : float
+        Sample rate (Hz) and how early each tick is posted (s, >= 0).
+    advance : callable () -> None
+        Computes and publishes one sample.
+    finished : callable () -> bool
+        True once the plant stopped advancing: the metronome then ends.
+    behind : callable (str) -> None
+        Told why, at most once a second while samples are late.
+    """
+
+    def __init__(self, rate_hz: float, lead_s: float, *, advance: Callable[[], None],
+                 finished: Callable[[], bool], behind: Callable[[str], None]) -> None:
+        self.rate_hz = float(rate_hz)
+        self.lead_s = float(lead_s)
+        self._advance = advance
+        self._finished = finished
+        self._behind = behind
+        self.schedule: RealtimeSchedule | None = None  # None until started
+        self.metronome: Metronome | None = None
+
+    def start(self, post: Callable[[Callable[[], None]], object], name: str) -> None:
+        """Start the clock now (sample 1 due one period later); ``post(tick)`` hands a tick to the
+        executor (``Executor.create_task``)."""
+        schedule = self.schedule = RealtimeSchedule(self.rate_hz, time.monotonic() + 1.0 / self.rate_hz)
+        self.metronome = Metronome(lambda: schedule.due_time_s(schedule.next_index), lambda: post(self.tick),
+                                   lead_s=self.lead_s, name=name)
+        self.metronome.start()
+
+    def stop(self) -> None:
+        if self.metronome is not None:
+            self.metronome.stop()
+
+    def report(self) -> RealtimeReport:
+        """The accounting so far (all zero before the start)."""
+        if self.schedule is None:
+            return RealtimeReport(0, 0, 0.0, self.rate_hz, 0.0, True)
+        return self.schedule.report(time.monotonic())
+
+    def tick(self) -> None:
+        """One tick of the metronome: every sample due by now."""
+        schedule, metronome = self.schedule, self.metronome
+        if schedule is None or metronome is None:
+            return
+        try:
+            if self._finished():
+                metronome.stop(timeout_s=0.0)
+                return
+            now = time.monotonic()
+            wait_s = schedule.due_time_s(schedule.next_index) - now
+            if 0.0 < wait_s <= self.lead_s:  # the tick came early by design: wait for the due time
+                while time.monotonic() < now + wait_s:
+                    pass
+                now = time.monotonic()
+            for _ in range(schedule.due(now)):
+                if self._finished():
+                    return
+                schedule.record(time.monotonic())
+                self._advance()
+            if schedule.warning_due(now):
+                report = schedule.report(now)
+                what = "cannot hold" if not report.holds_rate else "is behind at"
+                self._behind(f"realtime {what} {schedule.rate_hz:g} Hz: {report.achieved_rate_hz:.0f} samples/s "
+                             f"over the last second, {report.overruns} of {report.samples} samples late by more "
+                             f"than a period (worst {report.max_lateness_s * 1e3:.1f} ms)")
+        finally:
+            metronome.taken()

@@ -55,11 +55,11 @@ from maglev_plant.graph_contract import (
     subscription,
 )
 from maglev_plant.local_delivery import local_delivery
-from maglev_plant.metronome import Metronome
+from maglev_plant.metronome import Metronome, RealtimePacer
 from maglev_plant.models import load_model
 from maglev_plant.models.base import PlantEvent as PlantEventKind
 from maglev_plant.process import EXIT_FAULT
-from maglev_plant.realtime import RealtimeReport, RealtimeSchedule
+from maglev_plant.realtime import RealtimeSchedule
 from maglev_plant.rig_claim import Claim
 from maglev_plant.rig_claim_ros import ClaimWatcher
 from maglev_plant.ros_spin import run_node_process
@@ -176,8 +176,10 @@ class PlantNode(Node):
         # The forcing peer likewise, counted from its first force since wait_for_force was set: the
         # experiment node arms once that parameter call has answered, over 3 s later on a loaded machine.
         self._force_heard = False
-        self.schedule: RealtimeSchedule | None = None
-        self.metronome: Metronome | None = None
+        self.pacer: RealtimePacer | None = None
+        if self.mode == "realtime":
+            self.pacer = RealtimePacer(rate_hz, self.lead_s, advance=self._advance, finished=lambda: self.finished,
+                                       behind=lambda why: self._event(PlantEvent.BEHIND_SCHEDULE, -1, why))
 
         self.pub_gap = publisher(self, GAP)
         self.pub_current = publisher(self, COIL_CURRENT)
@@ -304,44 +306,18 @@ class PlantNode(Node):
     def _start_realtime(self) -> None:
         self.destroy_timer(self._start_timer)
         executor = self.executor
-        if executor is None or self.metronome is not None or self.finished:
+        if executor is None or self.pacer is None or self.pacer.metronome is not None or self.finished:
             return
-        schedule = self.schedule = RealtimeSchedule(self.sim.rate_hz, time.monotonic() + self.sim.dt_s)
-        self.metronome = Metronome(lambda: schedule.due_time_s(schedule.next_index),
-                                   lambda: executor.create_task(self._on_tick), lead_s=self.lead_s,
-                                   name=f"metronome {self.get_fully_qualified_name()}")
-        self.metronome.start()
+        self.pacer.start(executor.create_task, name=f"metronome {self.get_fully_qualified_name()}")
 
-    def _on_tick(self) -> None:
-        """One tick of the metronome, on the executor's thread: every sample due by now."""
-        schedule = self.schedule
-        metronome = self.metronome
-        if schedule is None or metronome is None:
-            return
-        try:
-            if self.finished:
-                metronome.stop(timeout_s=0.0)
-                return
-            now = time.monotonic()
-            wait_s = schedule.due_time_s(schedule.next_index) - now
-            if 0.0 < wait_s <= self.lead_s:  # the tick came early by design: wait for the due time
-                while time.monotonic() < now + wait_s:
-                    pass
-                now = time.monotonic()
-            for _ in range(schedule.due(now)):
-                if self.finished:
-                    return
-                schedule.record(time.monotonic())
-                self._advance()
-            if schedule.warning_due(now):
-                report = schedule.report(now)
-                what = ("cannot hold" if not report.holds_rate else "is behind at")
-                self._event(PlantEvent.BEHIND_SCHEDULE, -1,
-                            f"realtime {what} {schedule.rate_hz:g} Hz: {report.achieved_rate_hz:.0f} samples/s "
-                            f"over the last second, {report.overruns} of {report.samples} samples late by more "
-                            f"than a period (worst {report.max_lateness_s * 1e3:.1f} ms)")
-        finally:
-            metronome.taken()
+    @property
+    def schedule(self) -> RealtimeSchedule | None:
+        """A realtime plant's schedule once it spins (None before, and in lock-step)."""
+        return None if self.pacer is None else self.pacer.schedule
+
+    @property
+    def metronome(self) -> Metronome | None:
+        return None if self.pacer is None else self.pacer.metronome
 
     def _resend_if_stalled(self) -> None:
         if self.finished:
@@ -436,9 +412,9 @@ class PlantNode(Node):
             self.get_logger().warning(f"sample {self.sim.index}: {detail}")
 
     def destroy_node(self) -> None:
-        metronome = getattr(self, "metronome", None)  # (a failed __init__)
-        if metronome is not None:
-            metronome.stop()
+        pacer = getattr(self, "pacer", None)  # (a failed __init__)
+        if pacer is not None:
+            pacer.stop()
         self.on_exit()
         super().destroy_node()
 
@@ -454,11 +430,7 @@ class PlantNode(Node):
     # -- diagnostics ---------------------------------------------------------------------------
     def realtime_report(self) -> dict[str, float | int | bool] | None:
         """The realtime accounting so far (None in lock-step)."""
-        if self.mode != "realtime":
-            return None
-        if self.schedule is None:  # never spun
-            return RealtimeReport(0, 0, 0.0, self.sim.rate_hz, 0.0, True).to_dict()
-        return self.schedule.report(time.monotonic()).to_dict()
+        return None if self.pacer is None else self.pacer.report().to_dict()
 
     def _publish_diagnostics(self) -> None:
         status = DiagnosticStatus(name=f"{self.get_fully_qualified_name()}: {self.mode}",
