@@ -1,78 +1,131 @@
-"""The realtime plant's metronome: one tick in the executor at a time, a clean stop (no timing asserted:
-speed and lateness are bench_realtime's)."""
+"""The realtime plant's metronome and pacer: ticks on a thread of their own under the sample lock, one
+at a time, a clean stop, failures that end the run as a result (no timing asserted: speed and
+lateness are bench_realtime's)."""
 
 from __future__ import annotations
 
+import sys
 import threading
 import time
 
 import pytest
 
-from maglev_plant.metronome import Metronome
+from maglev_plant.metronome import Metronome, RealtimePacer, set_timer_slack
 
 
-def test_it_posts_one_tick_and_waits_until_that_tick_has_run() -> None:
-    posted = threading.Event()
-    calls: list[float] = []
+def test_it_ticks_on_its_own_thread_holding_the_lock_one_tick_at_a_time() -> None:
+    lock = threading.RLock()
+    seen: list[tuple[int, bool]] = []
+    inside = [0]
+    overlapped = [False]
+    enough = threading.Event()
 
-    def post() -> None:
-        calls.append(time.monotonic())
-        posted.set()
+    def tick() -> None:
+        inside[0] += 1
+        overlapped[0] |= inside[0] > 1
+        seen.append((threading.get_ident(), lock._is_owned()))  # type: ignore[attr-defined]
+        inside[0] -= 1
+        if len(seen) >= 20:
+            enough.set()
 
-    m = Metronome(lambda: 0.0, post, lead_s=0.0)  # every sample long due: it would post at once, always
+    m = Metronome(lambda: 0.0, tick, lock=lock)  # every sample long due: it ticks back to back
     m.start()
     try:
-        assert posted.wait(10.0)
-        time.sleep(0.05)  # (room to post again, which it must not do before the tick ran)
-        assert len(calls) == 1 and m.posts == 1
-        posted.clear()
-        m.taken()
-        assert posted.wait(10.0)
-        assert len(calls) == 2
+        assert enough.wait(10.0)
     finally:
         assert m.stop(timeout_s=10.0)
+    assert {ident for ident, _ in seen} == {m._thread.ident} != threading.get_ident()
+    assert all(held for _, held in seen) and not overlapped[0]
+    assert m.error is None and m.ticks >= 20
 
 
-def test_it_posts_the_lead_before_the_due_time() -> None:
+def test_a_callback_holding_the_lock_keeps_the_next_tick_out_until_it_is_done() -> None:
+    lock = threading.RLock()
+    ticked = threading.Event()
+    m = Metronome(lambda: 0.0, ticked.set, lock=lock)
+    with lock:  # (what a controller's law switch does on the executor's thread)
+        m.start()
+        assert not ticked.wait(0.2)
+    assert ticked.wait(10.0)
+    assert m.stop(timeout_s=10.0)
+
+
+def test_it_never_ticks_before_the_due_time() -> None:
     due_s = time.monotonic() + 0.2
-    posted_at: list[float] = []
+    ticked_at: list[float] = []
     done = threading.Event()
 
-    def post() -> None:
-        posted_at.append(time.monotonic())
+    def tick() -> None:
+        ticked_at.append(time.monotonic())
         done.set()
 
-    m = Metronome(lambda: due_s, post, lead_s=0.05)
+    m = Metronome(lambda: due_s if not ticked_at else due_s + 3600.0, tick, lock=threading.RLock())
     m.start()
     try:
         assert done.wait(10.0)
-        assert posted_at[0] >= due_s - 0.05  # never before its time (when after it depends on the machine)
+        assert ticked_at[0] >= due_s  # (how long after depends on the machine)
     finally:
         assert m.stop(timeout_s=10.0)
 
 
-def test_stop_ends_a_thread_that_waits_for_a_far_due_time_or_an_untaken_tick() -> None:
-    far = Metronome(lambda: time.monotonic() + 3600.0, lambda: None, lead_s=0.0)
+def test_stop_ends_a_thread_that_waits_for_a_far_due_time() -> None:
+    far = Metronome(lambda: time.monotonic() + 3600.0, lambda: None, lock=threading.RLock())
     far.start()
     assert far.running and far.stop(timeout_s=10.0) and not far.running
-    posted = threading.Event()
-    stuck = Metronome(lambda: 0.0, posted.set, lead_s=0.0)
-    stuck.start()
-    assert posted.wait(10.0)  # its tick is never taken
-    assert stuck.stop(timeout_s=10.0) and not stuck.running
+    assert far.ticks == 0
 
 
-def test_a_post_that_fails_ends_the_thread() -> None:
+def test_a_tick_that_raises_ends_the_thread_and_is_kept() -> None:
     def gone() -> None:
-        raise RuntimeError("executor shut down")
+        raise RuntimeError("publisher destroyed")
 
-    m = Metronome(lambda: 0.0, gone, lead_s=0.0)
+    m = Metronome(lambda: 0.0, gone, lock=threading.RLock())
     m.start()
     m._thread.join(10.0)
-    assert not m.running and m.posts == 0
+    assert not m.running and m.ticks == 0 and isinstance(m.error, RuntimeError)
 
 
-@pytest.mark.parametrize("lead_s", [-1e-6, float("nan"), float("inf")])
-def test_a_bad_lead_is_refused_naming_it(lead_s: float) -> None:
-    with pytest.raises(ValueError, match="lead_s"):
-        Metronome(lambda: 0.0, lambda: None, lead_s=lead_s)
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="prctl(PR_SET_TIMERSLACK) is Linux's")
+def test_the_fine_timer_slack_is_set_on_linux() -> None:
+    result: list[bool] = []
+    t = threading.Thread(target=lambda: result.append(set_timer_slack(1000)))
+    t.start()
+    t.join(10.0)
+    assert result == [True]
+
+
+def _pacer(advance, finished=lambda: False):  # type: ignore[no-untyped-def]
+    behind: list[str] = []
+    failed: list[BaseException] = []
+    pacer = RealtimePacer(1000.0, advance=advance, finished=finished, behind=behind.append, failed=failed.append)
+    return pacer, behind, failed
+
+
+def test_the_pacer_computes_every_sample_due_and_stops_when_the_run_is_over() -> None:
+    count = [0]
+    pacer, _, failed = _pacer(lambda: count.__setitem__(0, count[0] + 1), finished=lambda: count[0] >= 50)
+    pacer.start(threading.RLock(), name="metronome test")
+    assert pacer.metronome is not None
+    pacer.metronome._thread.join(30.0)
+    assert not pacer.metronome.running and count[0] == 50 and not failed
+    report = pacer.report()
+    assert report.samples == 50 and report.rate_hz == 1000.0
+
+
+def test_a_sample_that_raises_is_reported_once_and_ends_the_pacing() -> None:
+    def advance() -> None:
+        raise ValueError("non-finite state")
+
+    pacer, _, failed = _pacer(advance)
+    pacer.start(threading.RLock(), name="metronome test")
+    assert pacer.metronome is not None
+    pacer.metronome._thread.join(30.0)
+    assert not pacer.metronome.running
+    assert len(failed) == 1 and isinstance(failed[0], ValueError)
+
+
+def test_a_pacer_not_started_reports_nothing_yet() -> None:
+    pacer, _, _ = _pacer(lambda: None)
+    report = pacer.report()
+    assert report.samples == 0 and report.holds_rate
+    pacer.stop()  # (nothing to stop: no error)

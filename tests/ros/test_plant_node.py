@@ -212,21 +212,25 @@ def test_forcing_peer_is_counted_silent_only_once_it_has_sent_a_force(ros_contex
         node.destroy_node()
 
 
-def test_a_realtime_plant_is_paced_by_its_metronome_thread_which_ends_with_the_node(ros_context) -> None:
-    """The samples run on the executor's thread, paced by a thread that ends with the node."""
+def test_a_realtime_plant_computes_its_samples_on_its_metronome_thread_which_ends_with_the_node(ros_context) -> None:
+    """The samples run on the plant's own thread, under the process's sample lock, and that thread
+    ends with the node."""
     import threading
 
+    from maglev_plant.local_delivery import local_delivery
 
     plant = PlantNode(context=ros_context, parameter_overrides=[
         Parameter("mode", value="realtime"), Parameter("rate_hz", value=1000.0), Parameter("duration_s", value=0.2)])
     ex = make_executor(ros_context)
     ex.add_node(plant)
-    computed_on: set[int] = set()
-    plant.on_sample = lambda _index: computed_on.add(threading.get_ident())
+    lock = local_delivery(ros_context).sample_lock
+    computed_on: set[tuple[int, bool]] = set()
+    plant.on_sample = lambda _index: computed_on.add((threading.get_ident(), lock._is_owned()))
     try:
         assert spin_until(ex, lambda: plant.finished, timeout_s=60.0, wake=plant.finished_future)
-        assert plant.metronome is not None and plant.sim.index == 200
-        assert computed_on == {threading.get_ident()}  # the executor's (this) thread, never the metronome's
+        metronome = plant.metronome
+        assert metronome is not None and plant.sim.index == 200
+        assert computed_on == {(metronome._thread.ident, True)} and metronome._thread.ident != threading.get_ident()
         report = plant.realtime_report()
         assert report is not None and report["samples"] == 200
     finally:
@@ -236,9 +240,25 @@ def test_a_realtime_plant_is_paced_by_its_metronome_thread_which_ends_with_the_n
     assert not [t for t in threading.enumerate() if t.name.startswith("metronome")]
 
 
-def test_a_negative_timer_lead_is_refused(ros_context) -> None:
-    with pytest.raises(MaglevPlantError, match="realtime_lead_s"):
-        PlantNode(context=ros_context, parameter_overrides=[Parameter("realtime_lead_s", value=-1e-4)])
+def test_a_realtime_sample_that_raises_ends_the_run_as_a_fault_not_a_silent_stall(ros_context) -> None:
+    plant = PlantNode(context=ros_context, parameter_overrides=[
+        Parameter("mode", value="realtime"), Parameter("rate_hz", value=1000.0)])  # (no duration: runs until stopped)
+    ex = make_executor(ros_context)
+    ex.add_node(plant)
+
+    def broken(index: int) -> None:
+        if index == 50:
+            raise RuntimeError("a listener failed")
+
+    plant.on_sample = broken
+    try:
+        assert spin_until(ex, lambda: plant.finished, timeout_s=60.0, wake=plant.finished_future)
+        assert plant.faulted and plant.exit_status != 0 and plant.sim.index == 50
+        assert "failed at sample 50: RuntimeError: a listener failed" in plant.fault_detail
+    finally:
+        ex.shutdown()
+        plant.destroy_node()
+    assert plant.metronome is not None and not plant.metronome.running
 
 
 def test_a_realtime_plant_takes_its_commands_in_process_and_a_lockstep_plant_refuses(ros_context) -> None:

@@ -149,6 +149,7 @@ class ControllerNode(Node):
         self.active = cand  # the law the parameters describe (runs from the next sample on)
         self.runtime_law = cand.law  # the law that computed the last command
         self._pending: _Candidate | None = None
+        self._sample_lock = local_delivery(self.context).sample_lock
         self._switch_at_next_sample: _Candidate | None = None
         self.log_lines: list[str] = []
         self.add_on_set_parameters_callback(self._on_set)
@@ -243,9 +244,12 @@ class ControllerNode(Node):
 
     def _post_set(self, params: list[Parameter]) -> None:
         if self._pending is not None:
-            # Taken over at the next sample, with that sample's measurement (exactly bumpless).
-            self._switch_at_next_sample, self._pending = self._pending, None
-            self.active = self._switch_at_next_sample
+            # Taken over at the next sample, with that sample's measurement (exactly bumpless); under
+            # the sample lock, as a realtime plant of this process computes its samples (and so runs
+            # this law) on a thread of its own.
+            with self._sample_lock:
+                self._switch_at_next_sample, self._pending = self._pending, None
+                self.active = self._switch_at_next_sample
 
     def _switch(self, cand: _Candidate, y: np.ndarray, k: int) -> None:
         if self._last_command is None:  # nothing commanded yet: start the law at rest
@@ -262,6 +266,10 @@ class ControllerNode(Node):
         """Log once and publish a status whose error says it (the last sample's header and index)."""
         self.faults.append(text)
         self.get_logger().error(text)
+        with self._sample_lock:  # (the status of a sample being computed on a realtime plant's thread)
+            self._publish_fault_status(text)
+
+    def _publish_fault_status(self, text: str) -> None:
         if self._gap is not None:
             n = len(self._gap.gap_m)
             command = [] if self._last_command is None else self._last_command.tolist()

@@ -138,7 +138,9 @@ class Unpublished:
         Straight to rclpy's C++ publisher (``pub.handle``): ``Publisher.publish`` spends about 2 us of
         Python per message on a context manager and two type checks, a third of what the write costs
         with no subscriber. The handle's guard only matters when another thread could destroy the
-        publisher meanwhile; our nodes publish and destroy on the executor's one thread.
+        publisher meanwhile: our nodes destroy theirs on the executor's thread, and a realtime plant,
+        whose samples publish from its metronome's thread, stops that thread in ``on_exit``, which
+        :func:`~maglev_plant.ros_spin.close_graph` calls on every node before it destroys any.
         """
         try:
             pub.handle.publish_raw(data)

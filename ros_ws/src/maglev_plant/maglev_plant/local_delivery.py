@@ -15,6 +15,7 @@ rclpy context, made on first use; this module imports no rclpy.
 
 from __future__ import annotations
 
+import threading
 import weakref
 from collections import deque
 from collections.abc import Callable
@@ -33,12 +34,17 @@ class LocalDelivery:
     that publishes it through :class:`~maglev_plant.graph_contract.Unpublished`.
     ``listeners``: resolved topic name -> callbacks (read on every publish: an empty dict costs nothing).
     ``watchers``: called with the topic each time a publisher is added (before it publishes anything).
+    ``sample_lock``: held while a realtime plant of this process computes a sample, on its
+    metronome's thread (:mod:`maglev_plant.metronome`), with every listener called inside that
+    sample; an executor callback that hands a sample something in more than one step (a
+    controller's law switch) takes it too. Reentrant: a sample's listener may change a parameter.
     """
 
     def __init__(self) -> None:
         self.publishers: dict[str, set[tuple[str, str]]] = {}
         self.listeners: dict[str, list[Listener]] = {}
         self.watchers: list[Callable[[str], None]] = []
+        self.sample_lock = threading.RLock()
 
     def add_publisher(self, topic: str, node: tuple[str, str]) -> None:
         """``node`` (namespace, name) publishes ``topic`` through here from now on."""

@@ -13,8 +13,8 @@ Modes: ``lockstep`` advances one sample when the command for the last published
 sample has arrived (and, with ``wait_for_force``, the force for it): deterministic and
 as fast as the graph allows; a peer silent for ``peer_timeout_s`` is a PEER_TIMEOUT event (and
 the end of a run with a ``duration_s``). ``realtime`` computes every sample when it is due on the
-monotonic clock with the latest command held, and counts the samples it computed late
-(:mod:`maglev_plant.realtime`, published on ``/diagnostics``).
+monotonic clock with the latest command held, on a thread of its own (:mod:`maglev_plant.metronome`),
+and counts the samples it computed late (:mod:`maglev_plant.realtime`, published on ``/diagnostics``).
 
 The plant holds the rig's claim (:mod:`maglev_plant.rig_claim_ros`): a second plant on the same
 domain and namespace is a SECOND_PLANT event in both, and the one that started later stops.
@@ -83,11 +83,6 @@ FLUSH_ON_EXIT_S = 0.3
 DIAGNOSTICS_PERIOD_S = 1.0
 _NO_EVENT = PlantEventKind.NONE  # (an enum member looked up on its class costs a Python call)
 
-#: Default of ``realtime_lead_s``: the metronome (:mod:`maglev_plant.metronome`) posts each tick
-#: this long before its sample is due and the tick waits out what is left, so the executor's dispatch
-#: latency (a task posted from another thread started 38 us later at the median here, 61 us at the
-#: 90th percentile, 88 us at the 99th, at 5 kHz) is not spent out of the sample's period.
-REALTIME_LEAD_S = 60e-6
 #: A realtime plant's metronome starts on the first call of a timer this long after the node is
 #: made, i.e. once it spins (the schedule's sample 1 is due one period after that call), s.
 REALTIME_START_POLL_S = 1e-3
@@ -130,18 +125,15 @@ class PlantNode(Node):
                                   "only (1 = every sample); gap and coil_current always go out every sample",
                                   read_only=True)
         self.peer_timeout_s = d("peer_timeout_s", 3.0, "Lock-step: a peer silent this long is a PEER_TIMEOUT, s")
-        self.lead_s = d("realtime_lead_s", REALTIME_LEAD_S,
-                              "Realtime: each sample's tick is handed to the executor this long before the "
-                              "sample is due (the dispatch latency; the tick waits out the rest), s", read_only=True)
         if self.mode not in ("lockstep", "realtime"):
             raise MaglevPlantError(f"mode must be 'lockstep' or 'realtime', not {self.mode!r}")
         if self.state_decimation < 1:
             raise MaglevPlantError(f"state_decimation must be an integer >= 1, not {self.state_decimation}")
         for name, value in (("rate_hz", rate_hz), ("peer_timeout_s", self.peer_timeout_s),
-                            ("duration_s", self.duration_s), ("realtime_lead_s", self.lead_s)):
-            may_be_zero = name in ("duration_s", "realtime_lead_s")
+                            ("duration_s", self.duration_s)):
+            may_be_zero = name == "duration_s"
             if not (math.isfinite(value) and value >= 0.0) or (not may_be_zero and value == 0.0):
-                allowed = {"duration_s": ">= 0 (0 = never stop)", "realtime_lead_s": ">= 0"}.get(name, "> 0")
+                allowed = ">= 0 (0 = never stop)" if may_be_zero else "> 0"
                 raise MaglevPlantError(f"{name} must be a finite number {allowed}, not {value!r}")
         self.add_on_set_parameters_callback(self._validate_parameters)
 
@@ -178,8 +170,9 @@ class PlantNode(Node):
         self._force_heard = False
         self.pacer: RealtimePacer | None = None
         if self.mode == "realtime":
-            self.pacer = RealtimePacer(rate_hz, self.lead_s, advance=self._advance, finished=lambda: self.finished,
-                                       behind=lambda why: self._event(PlantEvent.BEHIND_SCHEDULE, -1, why))
+            self.pacer = RealtimePacer(rate_hz, advance=self._advance, finished=lambda: self.finished,
+                                       behind=lambda why: self._event(PlantEvent.BEHIND_SCHEDULE, -1, why),
+                                       failed=self._realtime_failed)
 
         self.pub_gap = publisher(self, GAP)
         self.pub_current = publisher(self, COIL_CURRENT)
@@ -193,9 +186,9 @@ class PlantNode(Node):
         self.claims = ClaimWatcher(self, self._on_second_plant, own=self.claim)
         self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
         if self.mode == "realtime":
-            # The samples are paced by a thread of their own and computed on the executor's thread
-            # (maglev_plant.metronome: an executor timer was late by its own latency and cost a third
-            # of a core at 5 kHz); this timer only starts it once the node spins.
+            # The samples are computed on a thread of their own when due (maglev_plant.metronome:
+            # handing each to the executor cost more than the sample); this timer only starts it
+            # once the node spins.
             self._start_timer = self.create_timer(REALTIME_START_POLL_S, self._start_realtime)
             self._publish(self.sim.sample())
         else:
@@ -308,7 +301,17 @@ class PlantNode(Node):
         executor = self.executor
         if executor is None or self.pacer is None or self.pacer.metronome is not None or self.finished:
             return
-        self.pacer.start(executor.create_task, name=f"metronome {self.get_fully_qualified_name()}")
+        self.pacer.start(local_delivery(self.context).sample_lock, name=f"metronome {self.get_fully_qualified_name()}")
+
+    def _realtime_failed(self, exc: BaseException) -> None:
+        """A sample raised on the metronome's thread: the run ends as a fault (it would otherwise stop
+        advancing unseen, and whoever waits for the plant to finish would wait for ever)."""
+        self.fault_detail = (f"realtime: a sample failed at sample {self.sim.index}: {type(exc).__name__}: {exc}; "
+                             "the run stops")
+        self.faulted = True
+        self.exit_status = EXIT_FAULT
+        self.get_logger().error(self.fault_detail)
+        self.finished = True
 
     @property
     def schedule(self) -> RealtimeSchedule | None:
@@ -358,8 +361,8 @@ class PlantNode(Node):
                         "it must stop (the earlier plant keeps the rig)")
 
     def _advance(self) -> None:
-        offset = self._force.actuator_offset or None
-        result = self.sim.advance(self._held_command, self._force.force_n, offset)
+        force = self._force  # (once: an executor callback may replace it meanwhile, never change it)
+        result = self.sim.advance(self._held_command, force.force_n, force.actuator_offset or None)
         if result.event is not _NO_EVENT:
             kind = EVENT_MSG_KIND[result.event]
             self.faulted = self.faulted or kind in (PlantEvent.CONTACT, PlantEvent.DROP)
@@ -412,15 +415,21 @@ class PlantNode(Node):
             self.get_logger().warning(f"sample {self.sim.index}: {detail}")
 
     def destroy_node(self) -> None:
+        self.on_exit()
+        super().destroy_node()
+
+    def stop_sampling(self) -> None:
+        """Realtime: end the metronome's thread, after the sample it may be computing (what
+        :func:`~maglev_plant.ros_spin.close_graph` does first: that thread publishes through the
+        other nodes of the process). Lock-step: nothing."""
         pacer = getattr(self, "pacer", None)  # (a failed __init__)
         if pacer is not None:
             pacer.stop()
-        self.on_exit()
-        super().destroy_node()
 
     def on_exit(self) -> None:
         """Let subscribers take what was just published (the event of a fault that ends the run,
         the last samples) before the writers go: bounded, a dead reader never acknowledges."""
+        self.stop_sampling()
         deadline = time.monotonic() + FLUSH_ON_EXIT_S
         for pub in (getattr(self, "pub_event", None), getattr(self, "pub_gap", None)):  # (a failed __init__)
             left = deadline - time.monotonic()

@@ -128,9 +128,12 @@ def close_graph(executor: Executor | None, nodes: Sequence[Node], *, timeout_s: 
     """Tear down: take every node off the executor, shut the executor down, then destroy the nodes.
 
     In that order: a node destroyed while still attached wakes its executor from ``destroy_node``.
-    A node's optional ``on_exit()`` runs first (the plant flushes its last events, the recorder
-    closes its bag). ``destroy=False`` (a process about to exit) stops after ``on_exit``: the
-    process then calls :func:`release_endpoints` under a time budget (:func:`maglev_plant.process.finish`).
+    Every node's optional ``stop_sampling()`` runs first (a realtime plant ends the thread its
+    samples run on, which publishes through the other nodes of the process and into their
+    listeners), then every node's optional ``on_exit()`` (the plant flushes its last events, the
+    recorder closes its bag), and only then is any node destroyed. ``destroy=False`` (a process about to exit) stops
+    after ``on_exit``: the process then calls :func:`release_endpoints` under a time budget
+    (:func:`maglev_plant.process.finish`).
     """
     for node in nodes:
         if node.executor is not None:
@@ -139,10 +142,15 @@ def close_graph(executor: Executor | None, nodes: Sequence[Node], *, timeout_s: 
     if executor is not None:
         executor.shutdown(timeout_sec=timeout_s)
     for node in nodes:
+        stop_sampling = getattr(node, "stop_sampling", None)
+        if stop_sampling is not None:
+            stop_sampling()
+    for node in nodes:
         on_exit = getattr(node, "on_exit", None)
         if on_exit is not None:
             on_exit()
-        if destroy:
+    if destroy:
+        for node in nodes:
             node.destroy_node()
 
 

@@ -10,22 +10,28 @@ what ``ros2 param set`` does, minus the service hop) and reports the gap trace.
 from __future__ import annotations
 
 import time
+from array import array
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 import rclpy
 from rclpy.context import Context
+from rclpy.executors import Executor
 from rclpy.parameter import Parameter
+from std_msgs.msg import Empty
 
 from maglev_control.controller_node import ControllerNode
 from maglev_plant import process
 from maglev_plant.errors import ParameterError
-from maglev_plant.graph_contract import GAP, subscription
+from maglev_plant.graph_contract import GAP
+from maglev_plant.local_delivery import local_delivery
 from maglev_plant.plant_node import PlantNode
 from maglev_plant.ros_spin import close_graph, frozen_heap, make_executor, spin_until
 
 IN_PROCESS_PEER_TIMEOUT_S = 1e9
+#: After the run, how long the graph waits at most for its DDS subscribers to take the last samples, s.
+DRAIN_TIMEOUT_S = 2.0
 
 
 @dataclass(frozen=True)
@@ -96,19 +102,62 @@ class GraphRun:
 
 
 class _GapTrace:
-    """Records gap samples from the topic (what any subscriber sees)."""
+    """Records the gap samples the plant of this process publishes: the bytes every subscriber gets,
+    taken in-process (:mod:`maglev_plant.local_delivery`) rather than through DDS, where they were
+    an executor callback a sample that the rig itself does not need. Kept in typed arrays, not
+    lists of tuples: no object a sample for the garbage collector to walk."""
 
     def __init__(self, node: rclpy.node.Node) -> None:
-        self.index: list[int] = []
-        self.gap: list[tuple[float, ...]] = []
-        subscription(node, GAP, self._on_gap, raw=True)
+        self.index = array("q")
+        self.gap = array("d")  # every channel of a sample, one sample after the other
+        self.n_channels = 0
+        local_delivery(node.context).listen(node.resolve_topic_name(GAP.name), self._on_gap)
 
     def _on_gap(self, data: bytes) -> None:
         msg = GAP.wire.decode(data)
         if self.index and msg.sample_index <= self.index[-1]:
             return  # a lock-step re-send of the same sample
         self.index.append(msg.sample_index)
-        self.gap.append(tuple(msg.gap_m))
+        self.gap.extend(msg.gap_m)
+        self.n_channels = len(msg.gap_m)
+
+    def gaps_m(self) -> np.ndarray:
+        """(samples, channels) gaps, m."""
+        if not self.index:
+            return np.zeros((0, 1))
+        return np.frombuffer(self.gap, dtype=float).reshape(len(self.index), self.n_channels).copy()
+
+
+class _Drain:
+    """Spins the executor until what the graph published before now has been taken by this process's
+    DDS subscribers (an extra node's probe, a recorder told not to take messages in-process).
+
+    A marker goes out on a hidden topic after the last sample; DDS delivers to a reader in the same
+    process inside the writer's call, and the EventsExecutor runs what arrived in arrival order, so
+    once the marker is heard every message queued before it has been handled. (The graph's own gap
+    trace takes its samples in-process and needs no draining.)
+    """
+
+    TOPIC = "_maglev_graph_drain"  # (a name starting with "_" is hidden: recorders and listings skip it)
+
+    def __init__(self, node: rclpy.node.Node) -> None:
+        self._heard = 0
+        self._pub = node.create_publisher(Empty, self.TOPIC, 1)
+        self._sub = node.create_subscription(Empty, self.TOPIC, self._on_marker, 1)
+
+    def _on_marker(self, _msg: Empty) -> None:
+        self._heard += 1
+
+    def __call__(self, executor: Executor, timeout_s: float) -> bool:
+        """Publish a marker and spin until it is heard (False if ``timeout_s`` ran out first)."""
+        deadline = time.monotonic() + timeout_s
+        if not spin_until(executor, lambda: self._pub.get_subscription_count() > 0, timeout_s=timeout_s,
+                          until_stop=False):
+            return False
+        heard = self._heard
+        self._pub.publish(Empty())
+        return spin_until(executor, lambda: self._heard > heard, timeout_s=max(0.0, deadline - time.monotonic()),
+                          until_stop=False)
 
 
 def build_rig(options: GraphOptions, context: Context, *, wait_for_force: bool,
@@ -185,6 +234,7 @@ def _run_graph(
         plant, controller = build_rig(options, context, wait_for_force=extra_nodes is not None)
         nodes: list[rclpy.node.Node] = [plant, controller]
         trace = _GapTrace(controller) if options.record_gaps else None
+        drain = _Drain(controller)
         if extra_nodes is not None:
             nodes.extend(extra_nodes(context))
         executor = make_executor(context)
@@ -211,15 +261,14 @@ def _run_graph(
         started = time.perf_counter()
         with frozen_heap():
             spin_until(executor, lambda: plant.finished, timeout_s=None, wake=plant.finished_future)
-        # Drain the last messages so every published sample reaches the trace.
         end = time.perf_counter()
-        spin_until(executor, lambda: trace is None or bool(trace.index and trace.index[-1] == plant.sim.index),
-                   timeout_s=2.0)
+        plant.stop_sampling()  # (realtime: its thread may be publishing the last sample)
+        drain(executor, timeout_s=DRAIN_TIMEOUT_S)  # the extra nodes take the last samples
         realtime = plant.realtime_report()
         events = [str(e) for e in controller.log_lines]
         close_graph(executor, nodes)
-        idx = np.asarray(trace.index if trace else [], dtype=np.int64)
-        gap = np.asarray(trace.gap, dtype=float) if trace and trace.gap else np.zeros((0, 1))
+        idx = np.frombuffer(trace.index, dtype=np.int64).copy() if trace else np.zeros(0, dtype=np.int64)
+        gap = trace.gaps_m() if trace else np.zeros((0, 1))
         return GraphRun(idx, gap, applied, end - started, plant.sim.index, plant.faulted, events,
                         fault=plant.fault_detail, realtime=realtime)
     finally:
