@@ -177,10 +177,17 @@ def recentred(controller: LinearController, plant: Any) -> LinearController:
     """``controller`` with the operating point (``y_ref``, ``u_ref``, ``x_ref``) of ``plant`` (a
     ``LinearModel``), its feedback matrices untouched: a law designed on one plant run at the
     equilibrium of another (e.g. Hasegawa's 0.3 mm design levitating the 0.18 mm plate with that
-    plate's bias voltages, as an integrator or the operator would set them)."""
+    plate's bias voltages, as an integrator or the operator would set them).
+
+    A plant with another state space than the law's estimator (a rig model with modes the design
+    leaves out) keeps the law's ``x_ref``: that reference only names the estimator's own operating
+    point (what a bumpless switch between estimating laws shifts by), while the operating point
+    reaches the loop through ``y_ref`` and ``u_ref``."""
     from dataclasses import replace
 
-    x_ref = None if controller.x_ref is None else np.asarray(plant.x_eq, dtype=float)
+    x_ref = controller.x_ref
+    if x_ref is not None and np.asarray(plant.x_eq).shape == x_ref.shape:
+        x_ref = np.asarray(plant.x_eq, dtype=float)
     return replace(controller, y_ref=np.asarray(plant.y_eq, dtype=float), u_ref=np.asarray(plant.u_eq, dtype=float),
                    x_ref=x_ref)
 

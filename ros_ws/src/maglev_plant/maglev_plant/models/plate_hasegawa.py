@@ -34,6 +34,9 @@ from maglev_plant.params import count, quantity, sequence, validate_fields
 __all__ = ["PlateEquilibrium", "PlateHasegawa", "PlateParameters"]
 
 THICKNESS_RANGE_M = (0.1e-3, 0.5e-3)
+#: A static balance whose largest residual (modal accelerations, m sqrt(kg)/s^2, and sensor gaps, m) is
+#: below this has converged, whatever the root finder's own stopping message says.
+EQUILIBRIUM_RESIDUAL_TOL = 1e-12
 
 
 @dataclass(frozen=True)
@@ -49,6 +52,8 @@ class PlateParameters:
     youngs_modulus_pa: float = quantity("Pa", doc="Young's modulus E (Table 1)")
     poisson_ratio: float = quantity("1", "nonnegative", doc="Poisson ratio nu (Table 1), < 0.5")
     internal_damping_pa_s: float = quantity("N s/m^2", "nonnegative", doc="Kelvin-Voigt C of eq. (1)")
+    eddy_damping_n_s_m: float = quantity("N s/m", "nonnegative", doc="eddy-current drag on the plate at each "
+                                         "magnet, opposing the local gap rate (0: none)")
     mode_x_index: tuple[int, ...] = sequence("1", "count", doc="beam index in x of each mode (0 rigid)")
     mode_y_index: tuple[int, ...] = sequence("1", "count", doc="beam index in y of each mode")
     coil_inductance_h: float = quantity("H", doc="L_z per magnet at inductance_gap_m (Table 1)")
@@ -129,6 +134,13 @@ class PlateParameters:
             self.youngs_modulus_pa, self.poisson_ratio, self.internal_damping_pa_s,
         )
 
+    def modal_damping(self) -> FloatArray:
+        """(n, n) modal damping, 1/s: the plate's Kelvin-Voigt term plus the eddy-current drag
+        ``c_e dg_k/dt`` at each magnet ``k``, projected as ``c_e Phi_m^T Phi_m`` (mass-normalised modes)."""
+        modes = self.modes()
+        phi_m = modes.values(self.magnet_x_m, self.magnet_y_m)  # (10, n), 1/sqrt(kg)
+        return modes.damping + self.eddy_damping_n_s_m * (phi_m.T @ phi_m)
+
     def to_array(self) -> FloatArray:
         """Flat vector: the ``kernels.P_*`` header (mass = rho h L_x L_y, force constant
         ``Leff / 2``, offset 0), then ``plate_kernels`` scalars and ``flat_layout`` arrays."""
@@ -144,7 +156,7 @@ class PlateParameters:
             modes.values(self.magnet_x_m, self.magnet_y_m).ravel(),
             modes.values(self.sensor_x_m, self.sensor_y_m).ravel(),
             modes.values(self.force_x_m, self.force_y_m).ravel(),
-            modes.gravity_load * self.gravity_m_s2, modes.stiffness.ravel(), modes.damping.ravel(),
+            modes.gravity_load * self.gravity_m_s2, modes.stiffness.ravel(), self.modal_damping().ravel(),
         ]
         flat = np.concatenate([np.asarray(a, dtype=float) for a in (header, *arrays)])
         assert flat.size == pk.flat_layout(modes.n_modes)[-1]
@@ -275,11 +287,17 @@ class PlateHasegawa(PlantModel):
 
         from scipy.optimize import root  # here: 0.8 s of imports that only a plate's equilibrium needs
 
-        sol = root(residual, np.concatenate([xi0, i0]), jac=jacobian, method="hybr", options={"xtol": 1e-14})
+        start = np.concatenate([xi0, i0])
+        sol = root(residual, start, jac=jacobian, method="hybr", options={"xtol": 1e-14})
+        if not sol.success and float(np.max(np.abs(residual(sol.x)))) > EQUILIBRIUM_RESIDUAL_TOL:
+            # Many modes (a rig set): Powell's dogleg can stall where the bending under the magnets is
+            # strong; Levenberg-Marquardt from the same start finds the balance.
+            sol = root(residual, start, jac=jacobian, method="lm", options={"xtol": 1e-15, "ftol": 1e-15})
         x_eq = state(sol.x)
         res = float(np.max(np.abs(residual(sol.x))))
         command = np.asarray(self.params.resistance_ohm) * sol.x[n:]
-        ok = bool(sol.success) and bool(np.all(sol.x[n:] > 0.0))
+        # (with many modes hybr can stop on "xtol too small" at a residual of 1e-15: converged all the same)
+        ok = (bool(sol.success) or res <= EQUILIBRIUM_RESIDUAL_TOL) and bool(np.all(sol.x[n:] > 0.0))
         return PlateEquilibrium(ok, str(sol.message), x_eq, command, res)
 
     def equilibrium(self, gap_m: float | None = None) -> tuple[FloatArray, FloatArray]:

@@ -20,6 +20,7 @@ notes: >
   F5 X2(d / L_x) = 0 (zero static load on the (2,0) mode, if selected), with X2 = Y2 the first elastic
   free-free beam function and F5 / F1 = 3.21 / 1.85 from Table 1; pitch, roll and twist loads vanish
   by symmetry, so the 5-mm equilibrium is flat (all ten magnet gaps 5 mm) and reproduces F1, F5.
+  The paper's model has no eddy-current drag (eddy_damping_n_s_m = 0; the rig plant hasegawa2006_rig has it).
   Assumed (not in the paper): the external force acts at the plate centre; contact at a magnet gap of
   0.5 mm (the force law is singular at 0); a catcher at 12 mm; eddy-current sensors 0..10 mm on a
   16-bit ADC of 20 mm span (0.305 um per count); a +-30 V amplifier (the equilibrium needs 10.4 and
@@ -35,6 +36,7 @@ parameters:
   youngs_modulus_pa: 2.17e+11
   poisson_ratio: 0.3
   internal_damping_pa_s: 2.49e+8
+  eddy_damping_n_s_m: 0.0
   mode_x_index: [0, 1, 0, 1, 0]
   mode_y_index: [0, 0, 1, 1, 2]
   coil_inductance_h: 0.225

@@ -204,12 +204,27 @@ def run(out_dir: str | Path, *, trials: int = 20, scheduler: Any = "local", work
                           "max_drift_success": max(drift[True], default=None),
                           "min_drift_failure": min(drift[False], default=None)}
     summary["cases"] = cases
+    summary["rig_modes"] = _rig_modes(controllers)
     if record:
         from maglev_experiments.repro.hasegawa2006.bags import record_all
 
         summary["recorded"] = record_all(out, mu_file, sizing.impulse_v_s, pulse_s, at_s, duration_s, rate_hz)
     summary["message"] = "ok"
     return _finish(out, summary, started)
+
+
+def _rig_modes(controllers: dict[str, Any]) -> dict[str, Any]:
+    """The unmodelled-modes study (:mod:`rig_modes`) of both plates with every law of the report."""
+    from maglev_experiments.repro.hasegawa2006.rig_modes import RIG_SET, mode_study
+
+    out: dict[str, Any] = {"parameter_set": RIG_SET, "plates": {}}
+    for h in THICKNESSES_M:
+        out["plates"][f"{h * 1e3:.2f} mm"] = [
+            {"n_modes": r.n_modes, "mode": list(r.mode), "frequency_hz": r.frequency_hz,
+             "plate_stiffness_s2": r.plate_stiffness_s2, "net_stiffness_s2": r.net_stiffness_s2,
+             "stable": r.stable, "worst_pole_real_rad_s": {k: v.real for k, v in r.worst_pole_rad_s.items()}}
+            for r in mode_study(controllers, thickness_m=h)]
+    return out
 
 
 def _finish(out: Path, summary: dict[str, Any], started: float) -> dict[str, Any]:

@@ -165,8 +165,34 @@ def report_text(summary: Mapping[str, Any]) -> str:
     lines += ["", f"Figs. 9 / 10: `{figs.get('fig9')}`, `{figs.get('fig10')}`; CSV per case: "
               + ", ".join(f"`{c['trials']['csv']}`" for c in summary["cases"].values()), ""]
     lines += _recorded(summary.get("recorded") or {})
+    lines += _rig_modes(summary.get("rig_modes") or {})
     lines += _differ(summary)
     return "\n".join(lines)
+
+
+def _rig_modes(study: Mapping[str, Any]) -> list[str]:
+    """The modes the 5-mode design leaves out (``rig_modes``): net stiffness and the laws' loops."""
+    if not study:
+        return []
+    lines = ["## The modes the design leaves out", "",
+             f"The plate of `{study['parameter_set']}` with its modes added one at a time (the design's 5 "
+             "first). Net stiffness = the plate's bending stiffness minus the magnets' negative stiffness "
+             "(-dF/dg = 2F/g per magnet) on that mode, 1/s^2, mass-normalised: negative, the mode diverges "
+             "unless a loop holds it. 'loop' = the 5-mode law re-centred on this plant, sampled; its least "
+             "stable pole (real part, rad/s).", ""]
+    for plate, rows in study["plates"].items():
+        laws = sorted(rows[0]["stable"]) if rows else []
+        lines += [f"**{plate}**", "",
+                  "| modes | added | f (Hz) | plate stiffness | net stiffness | "
+                  + " | ".join(f"{law} loop" for law in laws) + " |",
+                  "|---|---|---|---|---|" + "---|" * len(laws)]
+        for r in rows:
+            pole = r["worst_pole_real_rad_s"]
+            loops = " | ".join(f"{'stable' if r['stable'][law] else 'UNSTABLE'} ({pole[law]:+.3g})" for law in laws)
+            lines.append(f"| {r['n_modes']} | ({r['mode'][0]},{r['mode'][1]}) | {r['frequency_hz']:.2f} | "
+                         f"{r['plate_stiffness_s2']:.0f} | {r['net_stiffness_s2']:.0f} | {loops} |")
+        lines.append("")
+    return lines
 
 
 def _recorded(recorded: Mapping[str, Any]) -> list[str]:

@@ -1,0 +1,59 @@
+"""The modes Hasegawa's 5-mode design leaves out: their net stiffness against a closed form, and what
+they do to a 5-mode law's loop (a finding at the shipped magnet positions, issue 13)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from maglev_experiments.repro.hasegawa2006 import cases as hc
+from maglev_experiments.repro.hasegawa2006.rig_modes import mode_study, net_modal_stiffness
+from maglev_experiments.simulation.runner import design
+from maglev_plant.models import load_model
+
+
+@pytest.fixture(scope="module")
+def lqr_03():
+    return design(hc.plate(hc.DESIGN_THICKNESS_M), "lqr", 1000.0, hc.LQR_SETTINGS)
+
+
+def test_net_stiffness_is_bending_minus_the_magnets_two_f_over_g() -> None:
+    rig = load_model("plate_hasegawa", "hasegawa2006_rig")
+    p = rig.params
+    x, _ = rig.equilibrium()
+    gaps = rig.magnet_gaps_m(x)
+    currents = x[2 * rig.n_modes:][np.repeat(np.arange(5), 2)]
+    forces = 0.5 * p.effective_inductance_h_m * (currents / gaps) ** 2  # (10,), N
+    phi = rig.magnet_shapes  # (10, n), 1/sqrt(kg)
+    expected = np.diag(p.modes().stiffness) - ((2 * forces / gaps)[:, None] * phi ** 2).sum(axis=0)
+    assert np.allclose(net_modal_stiffness(rig), expected, rtol=1e-9, atol=1e-6)
+
+
+def test_a_five_mode_lqr_holds_the_five_mode_plate_and_loses_it_to_the_first_mode_it_leaves_out(lqr_03) -> None:
+    rows = mode_study({"lqr": lqr_03}, counts=[5, 6])
+    assert [r.n_modes for r in rows] == [5, 6] and rows[1].mode == (2, 0)
+    assert rows[0].stable["lqr"] and rows[0].worst_pole_rad_s["lqr"].real < 0
+    # (2, 0): the magnets' 2F/g outweighs its bending stiffness, and the law does not see it as such
+    assert rows[1].net_stiffness_s2 < 0 < rows[1].plate_stiffness_s2
+    assert not rows[1].stable["lqr"] and rows[1].worst_pole_rad_s["lqr"].real > 0
+
+
+def test_the_thinner_plate_has_more_modes_the_magnets_pull_out(lqr_03) -> None:
+    def negative(h: float) -> int:
+        return sum(r.net_stiffness_s2 < 0 for r in mode_study({"lqr": lqr_03}, thickness_m=h)[1:])
+
+    assert negative(0.18e-3) > negative(0.3e-3) >= 1  # bending stiffness goes as h^3, mass as h
+
+
+def test_a_mode_count_outside_the_set_is_refused(lqr_03) -> None:
+    with pytest.raises(ValueError, match="counts"):
+        mode_study({"lqr": lqr_03}, counts=[22])
+
+
+def test_a_law_recentred_on_a_richer_plant_keeps_its_estimators_reference(lqr_03) -> None:
+    rig = load_model("plate_hasegawa", "hasegawa2006_rig")
+    moved = hc.recentre(lqr_03, rig)
+    assert lqr_03.x_ref is not None and moved.x_ref is not None
+    assert np.array_equal(moved.x_ref, lqr_03.x_ref)  # (15,): the design's coordinates, not the rig's (47,)
+    lin = rig.linearize()
+    assert np.allclose(moved.u_ref, lin.u_eq) and np.allclose(moved.y_ref, lin.y_eq)
