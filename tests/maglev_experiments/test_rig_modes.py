@@ -57,3 +57,19 @@ def test_a_law_recentred_on_a_richer_plant_keeps_its_estimators_reference(lqr_03
     assert np.array_equal(moved.x_ref, lqr_03.x_ref)  # (15,): the design's coordinates, not the rig's (47,)
     lin = rig.linearize()
     assert np.allclose(moved.u_ref, lin.u_eq) and np.allclose(moved.y_ref, lin.y_eq)
+
+
+def test_the_dk_peak_follows_the_unit_the_weights_act_in(tmp_path) -> None:
+    """Eq. (10)'s measurement input is unweighted: a unit ten times larger is an input ten times
+    larger, and the peak grows about as much; in mm (a 1 V/mm sensor) the printed weights are far from
+    active, in cm the peak is near 1 (issue 13, item 3)."""
+    from maglev_experiments.repro.hasegawa2006.units import units_study
+
+    rows = units_study(tmp_path, scales=(100.0, 1000.0), duration_s=1.5, at_s=0.5)
+    cm, mm = rows
+    assert (cm.unit, mm.unit) == ("cm", "mm")
+    assert 5.0 < cm.peak_mu / mm.peak_mu < 12.0
+    assert 0.7 < cm.peak_mu < 1.3 and mm.peak_mu < 0.2
+    # the chosen unit (peak nearest 1) was designed, reduced and flown on both plates
+    assert cm.success and cm.rp_peak is not None and cm.rp_peak < 1.0 and set(cm.settling_s) == {"0.30 mm", "0.18 mm"}
+    assert mm.settling_s == {} and mm.rp_peak is None

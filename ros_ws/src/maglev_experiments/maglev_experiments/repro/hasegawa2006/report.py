@@ -205,6 +205,8 @@ def run(out_dir: str | Path, *, trials: int = 20, scheduler: Any = "local", work
                           "min_drift_failure": min(drift[False], default=None)}
     summary["cases"] = cases
     summary["rig_modes"] = _rig_modes(controllers)
+    summary["mu_units"] = _mu_units(out, rate_hz=rate_hz, at_s=at_s, duration_s=duration_s, band_m=band_m,
+                                    hold_s=hold_s, rest_gap_m=rest_gap_m)
     if record:
         from maglev_experiments.repro.hasegawa2006.bags import record_all
 
@@ -225,6 +227,15 @@ def _rig_modes(controllers: dict[str, Any]) -> dict[str, Any]:
              "stable": r.stable, "worst_pole_real_rad_s": {k: v.real for k, v in r.worst_pole_rad_s.items()}}
             for r in mode_study(controllers, thickness_m=h)]
     return out
+
+
+def _mu_units(out: Path, **kw: Any) -> list[dict[str, Any]]:
+    """The D-K peak against the unit the weights act in (:mod:`units`)."""
+    from maglev_experiments.repro.hasegawa2006.units import units_study
+
+    return [{"output_scale": r.output_scale, "unit": r.unit, "peak_mu": r.peak_mu, "gamma": r.gamma,
+             "success": r.success, "rp_peak": r.rp_peak, "settling_s": r.settling_s}
+            for r in units_study(out / "controllers", **kw)]
 
 
 def _finish(out: Path, summary: dict[str, Any], started: float) -> dict[str, Any]:

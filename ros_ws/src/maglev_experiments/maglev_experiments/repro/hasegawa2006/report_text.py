@@ -165,9 +165,30 @@ def report_text(summary: Mapping[str, Any]) -> str:
     lines += ["", f"Figs. 9 / 10: `{figs.get('fig9')}`, `{figs.get('fig10')}`; CSV per case: "
               + ", ".join(f"`{c['trials']['csv']}`" for c in summary["cases"].values()), ""]
     lines += _recorded(summary.get("recorded") or {})
+    lines += _mu_units(summary.get("mu_units") or [])
     lines += _rig_modes(summary.get("rig_modes") or {})
     lines += _differ(summary)
     return "\n".join(lines)
+
+
+def _mu_units(rows: list[Mapping[str, Any]]) -> list[str]:
+    """The D-K peak against the unit eq. (10)-(12)'s weights act in (``mu_units``)."""
+    if not rows:
+        return []
+    lines = ["## Units of the weights (eq. 10-12)", "",
+             "The measurement input w of eq. (10) enters the modal measurement unweighted and Wzm weighs the "
+             "modal error as printed, so the unit the DSP read the modal coordinates in decides how active the "
+             "weights are; the paper does not give it. 4 D-K iterations at each unit (the report's own design "
+             "uses mm: a 0-10 V over 0-10 mm gap sensor); transients (lift-off, then the impulse sized for "
+             "1 mm) for the unit whose peak is nearest 1.", "",
+             "| unit | output_scale | final peak mu | gamma | reduced RP peak | settling 0.30 / 0.18 mm |",
+             "|---|---|---|---|---|---|"]
+    for r in rows:
+        settle = r["settling_s"]
+        text = " / ".join("never" if v is None else f"{v:.3g} s" for v in settle.values()) if settle else ""
+        rp = "" if r["rp_peak"] is None else f"{r['rp_peak']:.3g}"
+        lines.append(f"| {r['unit']} | {r['output_scale']:g} | {r['peak_mu']:.3g} | {r['gamma']:.3g} | {rp} | {text} |")
+    return [*lines, ""]
 
 
 def _rig_modes(study: Mapping[str, Any]) -> list[str]:
