@@ -73,3 +73,25 @@ def test_the_dk_peak_follows_the_unit_the_weights_act_in(tmp_path) -> None:
     # the chosen unit (peak nearest 1) was designed, reduced and flown on both plates
     assert cm.success and cm.rp_peak is not None and cm.rp_peak < 1.0 and set(cm.settling_s) == {"0.30 mm", "0.18 mm"}
     assert mm.settling_s == {} and mm.rp_peak is None
+
+
+def test_gamma_stays_above_mu_because_wza_reaches_one_far_above_the_analysis_grid() -> None:
+    """The printed Wza1..4 rise to 1 at 5e7 rad/s: the closed loop is small on the grid and near 1
+    far above it, where the H-infinity step (every frequency) sees it and the mu bound (the grid) does not."""
+    from maglev_control.robust.dk import DKOptions, dk_iteration
+    from maglev_control.robust.systems import freqresp
+    from maglev_experiments.repro.hasegawa2006 import problem as hz
+
+    prob = hz.hasegawa_problem(hz.PlateMuOptions())
+    res = dk_iteration(prob, DKOptions(max_iter=1, patience=1))
+    assert res.controller is not None and res.history[0].gamma >= 1.0 - 1e-6  # D = I: the floor
+    closed = prob.closed_loop(res.controller)
+
+    def sigma(w_rad_s: float) -> float:
+        m = np.asarray(freqresp(closed, np.array([w_rad_s]))).reshape(closed.noutputs, closed.ninputs)
+        return float(np.linalg.svd(m, compute_uv=False)[0])
+
+    assert max(sigma(w) for w in prob.freq_rad_s[::10]) < 0.5 * res.history[0].gamma
+    assert sigma(1e9) == pytest.approx(1.0, abs=0.01)
+    wza = hz.wza()[0]
+    assert abs(wza(1e5j)) < 0.01 and abs(wza(1e9j)) > 0.99

@@ -129,3 +129,21 @@ def test_a_pacer_not_started_reports_nothing_yet() -> None:
     report = pacer.report()
     assert report.samples == 0 and report.holds_rate
     pacer.stop()  # (nothing to stop: no error)
+
+
+def test_a_behind_report_that_raises_ends_the_pacing_through_failed_too() -> None:
+    def behind(_why: str) -> None:
+        raise RuntimeError("events publisher destroyed")
+
+    failed: list[BaseException] = []
+    slow = [0]
+
+    def advance() -> None:  # late from the start: the first tick is behind, and says so
+        slow[0] += 1
+        time.sleep(0.003)
+
+    pacer = RealtimePacer(1000.0, advance=advance, finished=lambda: False, behind=behind, failed=failed.append)
+    pacer.start(threading.RLock(), name="metronome test")
+    assert pacer.metronome is not None
+    pacer.metronome._thread.join(30.0)
+    assert not pacer.metronome.running and len(failed) == 1 and isinstance(failed[0], RuntimeError)

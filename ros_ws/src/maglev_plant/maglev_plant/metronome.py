@@ -131,7 +131,7 @@ class RealtimePacer:
     behind : callable (str) -> None
         Told why, at most once a second while samples are late.
     failed : callable (BaseException) -> None
-        Told when ``advance`` raised: the run ends there (the metronome stops after the call).
+        Told when ``advance`` (or ``behind``) raised: the run ends there (the metronome stops).
     """
 
     def __init__(self, rate_hz: float, *, advance: Callable[[], None], finished: Callable[[], bool],
@@ -168,10 +168,18 @@ class RealtimePacer:
             return self.schedule.report(time.monotonic())
 
     def tick(self) -> None:
-        """One tick of the metronome: every sample due by now."""
+        """One tick of the metronome: every sample due by now. Whatever raises in it (a sample, the
+        behind-schedule report) ends the pacing through ``failed``: never a thread gone silently."""
         schedule, metronome = self.schedule, self.metronome
         if schedule is None or metronome is None:
             return
+        try:
+            self._compute_due(schedule, metronome)
+        except Exception as exc:
+            metronome.stop()
+            self._failed(exc)
+
+    def _compute_due(self, schedule: RealtimeSchedule, metronome: Metronome) -> None:
         if self._finished():
             metronome.stop()
             return
@@ -181,12 +189,7 @@ class RealtimePacer:
                 metronome.stop()
                 return
             schedule.record(time.monotonic())
-            try:
-                self._advance()
-            except Exception as exc:
-                metronome.stop()
-                self._failed(exc)
-                return
+            self._advance()
         if schedule.warning_due(now):
             report = schedule.report(now)
             what = "cannot hold" if not report.holds_rate else "is behind at"
