@@ -28,6 +28,11 @@ def _design_lines(d: Mapping[str, Any]) -> list[str]:
              "| D-K iteration | gamma | peak mu | controller order |", "|---|---|---|---|"]
     lines += [f"| {h['iteration']} | {h['gamma']:.4g} | {h['peak_mu']:.4g} | {h['controller_order']} |"
               for h in d["history"]]
+    lines += ["", "gamma is the H-infinity norm of the D-scaled loop over every frequency, the peak mu the bound on "
+              "the analysis grid (0.1 to 1e5 rad/s): the printed Wza1..4 reach 1 only at their pole, 5e7 rad/s, "
+              "so gamma has a floor of about 1 there that no controller changes and the D scales fitted on the "
+              "grid extrapolate it; the peak mu is the figure for a loop sampled at 1 kHz (README, the units "
+              "of the weights)."]
     lines += ["", "Eq. (14) cover check |P_h - P_0.3| <= |Wza| (ratio <= 1 holds):", "",
               "| h (mm) | max entry ratio | max sigma ratio | worst at (rad/s) | holds |", "|---|---|---|---|---|"]
     lines += [f"| {c['thickness_m'] * 1e3:.3f} | {c['entry_ratio']:.3g} | {c['sigma_ratio']:.3g} | "
