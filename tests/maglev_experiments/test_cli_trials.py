@@ -87,3 +87,24 @@ def test_design_flown_on_another_plant_from_the_cli(capsys, success, expected_ra
     assert s["success_rate"] == expected_rate and s["n_steady"] == 3
     assert s["final_offset_median_m"] > 50e-6
     assert out["spec"]["design_overrides"] == {"mass_kg": 1.04} and out["spec"]["bias"] == "design"
+
+
+PLATE = ["trials", "run", "--model", "plate_hasegawa", "--law", "lqr", "--impulse", "0.0", "--at-s", "0.5",
+         "--band-m", "1e-4", "--hold-s", "0.1", "--duration-s", "2.0", "--rate-hz", "1000", "--n", "1",
+         "--scheduler", "serial"]
+
+
+def test_the_papers_model_designed_and_the_rigs_flown_from_the_cli(capsys):
+    # the 5-mode LQR on the 21-mode rig plate: the unmodelled (2,0) mode takes the plate to a magnet
+    # (rig_modes: a real closed-loop pole at +22.8 rad/s); on its own model the same law holds it
+    assert main([*PLATE, "--params", "hasegawa2006_rig", "--design-params", "hasegawa2006", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["spec"]["design_parameter_set"] == "hasegawa2006" and out["spec"]["parameter_set"] == "hasegawa2006_rig"
+    assert out["summary"]["success_rate"] == 0.0
+    assert main([*PLATE, "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["summary"]["success_rate"] == 1.0
+
+
+def test_an_unknown_design_parameter_set_names_its_option(capsys):
+    assert main([*PLATE, "--design-params", "no_such_set"]) == 2
+    assert "maglev trials: --design-params" in capsys.readouterr().err

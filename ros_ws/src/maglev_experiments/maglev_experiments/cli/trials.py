@@ -31,7 +31,8 @@ from maglev_experiments.simulation.trials import (
 
 # TrialSpec fields whose option is not ``--`` + the field name with dashes.
 _OPTION = {"impulse": "--impulse", "parameter_set": "--params", "overrides": "--set", "law_settings": "--law-set",
-           "design_overrides": "--design-set", "success_criterion": "--success",
+           "design_overrides": "--design-set", "design_parameter_set": "--design-params",
+           "success_criterion": "--success",
            "sensor_noise_std_m": "--noise-m", "initial_gap_offset_m": "--offset-m",
            "impulse_jitter_samples": "--jitter", "rest_gap_jitter_m": "--rest-jitter-m"}
 
@@ -62,14 +63,15 @@ def trials_run(*, model: str, params: str | None, overrides: Mapping[str, float]
                resistance_field: str | None, seed: int, scheduler: str, workers: int | None,
                csv: Path | None, quiet: bool, design_overrides: Mapping[str, float] | None = None,
                bias: str = "levitated", success_criterion: str = "setpoint", start: str = "setpoint",
-               rest_jitter_m: float = 0.0) -> dict[str, Any]:
+               rest_jitter_m: float = 0.0, design_params: str | None = None) -> dict[str, Any]:
     """Run ``n`` trials (units as the option names say) and return the summary with the spec and wall time."""
     spec = TrialSpec(
         model=model, law=law, rate_hz=rate_hz, duration_s=duration_s,
         impulse=ImpulseSpec(impulse, pulse_s=pulse_s, at_s=at_s, target=target),  # type: ignore[arg-type]
         band_m=band_m, hold_s=hold_s, parameter_set=params, overrides=dict(overrides),
         law_settings=dict(law_settings), controller_file=controller_file,
-        design_overrides=None if design_overrides is None else dict(design_overrides), bias=bias,
+        design_overrides=None if design_overrides is None else dict(design_overrides),
+        design_parameter_set=design_params, bias=bias,
         success_criterion=success_criterion, start=start,
         randomisation=Randomisation(sensor_noise_std_m=noise_m, initial_gap_offset_m=offset_m,
                                     impulse_jitter_samples=1.0 if jitter else 0.0,
@@ -126,8 +128,11 @@ def check_trial_inputs(args: argparse.Namespace) -> None:
     the first to find them bad: its error would come back as a broken pool, not as this message)."""
     plant = load_plant(args.model, args.params, parse_assignments(args.set))
     designed_on = parse_assignments(args.design_set, option="--design-set") if args.design_set else None
-    if designed_on is not None:
-        load_plant(args.model, args.params, designed_on, set_option="--design-set")
+    if designed_on is not None or args.design_params is not None:
+        params, params_option = ((args.params, "--params") if args.design_params is None
+                                 else (args.design_params, "--design-params"))
+        load_plant(args.model, params, parse_assignments(args.set) if designed_on is None else designed_on,
+                   params_option=params_option, set_option="--design-set" if designed_on is not None else "--set")
     check_law_settings(plant, args.law, {args.law: parse_assignments(args.law_set, option="--law-set")},
                        controller_option="--law", set_option="--law-set")
 
@@ -145,6 +150,7 @@ def _run(args: argparse.Namespace) -> dict[str, Any]:
         quiet=args.json,
         design_overrides=None if args.design_set is None else parse_assignments(args.design_set, option="--design-set"),
         bias=args.bias, success_criterion=args.success, start=args.start, rest_jitter_m=args.rest_jitter_m,
+        design_params=args.design_params,
     )
 
 
@@ -163,9 +169,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     r.add_argument("--design-set", action="append", metavar="FIELD=VALUE",
                    help="design the law on the model with these overrides instead of --set's (repeatable, SI), "
                    "e.g. --set thickness_m=0.18e-3 --design-set thickness_m=0.3e-3")
+    r.add_argument("--design-params", metavar="SET",
+                   help="design the law on this parameter set (name or YAML path) instead of --params', e.g. "
+                   "--params hasegawa2006_rig --design-params hasegawa2006: the paper's model flown on the rig's")
     r.add_argument("--bias", choices=("levitated", "design"), default="levitated",
-                   help="with --design-set: run the law at the flown plant's equilibrium (levitated, default) "
-                   "or at the design plant's")
+                   help="with --design-set or --design-params: run the law at the flown plant's equilibrium "
+                   "(levitated, default) or at the design plant's")
     r.add_argument("--law", required=True, help="registered control law (pd, lqr, hinf, mu, ...)")
     r.add_argument("--law-set", action="append", metavar="K=V",
                    help="law setting (repeatable; units as `maglev controller laws` lists them)")

@@ -166,10 +166,12 @@ def nominal(spec: TrialSpec) -> Nominal:
     key = spec.design_key()
     if key not in _NOMINAL:
         model = load_model(spec.model, spec.parameter_set, dict(spec.overrides))
-        if spec.design_overrides is None:
+        if spec.design_overrides is None and spec.design_parameter_set is None:
             controller = design(model, spec.law, spec.rate_hz, spec.settings_dict())
-        else:  # designed on another plant (e.g. the 0.3 mm plate), flown on this one
-            designed_on = load_model(spec.model, spec.parameter_set, dict(spec.design_overrides))
+        else:  # designed on another plant (the 0.3 mm plate, the paper's 5-mode model), flown on this one
+            design_set = spec.parameter_set if spec.design_parameter_set is None else spec.design_parameter_set
+            design_overrides = spec.overrides if spec.design_overrides is None else spec.design_overrides
+            designed_on = load_model(spec.model, design_set, dict(design_overrides))
             controller = design(designed_on, spec.law, spec.rate_hz, spec.settings_dict())
             if spec.bias == "levitated":
                 controller = recentred(controller, model.linearize())

@@ -166,6 +166,11 @@ class TrialSpec:
     design_overrides : mapping or None
         Overrides of the model the law is designed on (``None``: ``overrides``): a design for one
         plant flown on another, e.g. ``{"thickness_m": 3e-4}`` with ``overrides={"thickness_m": 1.8e-4}``.
+    design_parameter_set : str or None
+        The parameter set the law is designed on (``None``: ``parameter_set``): a design on the
+        paper's model flown on a richer rig model, e.g. ``"hasegawa2006"`` with
+        ``parameter_set="hasegawa2006_rig"`` (the overrides of the design are then ``design_overrides``,
+        or ``overrides`` when that is None).
     bias : {"levitated", "design"}
         Operating point of a law designed on another plant: ``"levitated"`` re-centres it on the
         simulated plant's equilibrium (its bias voltages), ``"design"`` keeps the design plant's.
@@ -192,6 +197,7 @@ class TrialSpec:
     law_settings: Pairs | Mapping[str, Any] = field(default=())
     controller_file: str | None = None
     design_overrides: Pairs | Mapping[str, Any] | None = None
+    design_parameter_set: str | None = None
     bias: str = "levitated"
     success_criterion: str = "setpoint"
     start: str = "setpoint"
@@ -285,8 +291,8 @@ class TrialSpec:
 
     def design_key(self) -> str:
         """JSON of the fields the nominal design depends on (a per-process cache key)."""
-        keys = ("model", "parameter_set", "overrides", "design_overrides", "bias", "law", "law_settings",
-                "controller_file", "rate_hz")
+        keys = ("model", "parameter_set", "overrides", "design_overrides", "design_parameter_set", "bias", "law",
+                "law_settings", "controller_file", "rate_hz")
         d = self.to_dict()
         return json.dumps({k: d[k] for k in keys}, sort_keys=True)
 
