@@ -32,7 +32,6 @@ from typing import Any, TypeVar
 
 import numpy as np
 from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from maglev_interfaces.msg import CoilCommand, PlantEvent
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.duration import Duration
@@ -58,6 +57,7 @@ from maglev_plant.local_delivery import local_delivery
 from maglev_plant.metronome import Metronome, RealtimePacer
 from maglev_plant.models import load_model
 from maglev_plant.models.base import PlantEvent as PlantEventKind
+from maglev_plant.plant_diagnostics import PlantHealth, diagnostic_array
 from maglev_plant.process import EXIT_FAULT
 from maglev_plant.realtime import RealtimeSchedule
 from maglev_plant.rig_claim import Claim
@@ -297,9 +297,8 @@ class PlantNode(Node):
         self._waiting_since_s = time.monotonic()
 
     def _start_realtime(self) -> None:
-        self.destroy_timer(self._start_timer)
-        executor = self.executor
-        if executor is None or self.pacer is None or self.pacer.metronome is not None or self.finished:
+        self.destroy_timer(self._start_timer)  # (its first call: the node spins)
+        if self.pacer is None or self.pacer.metronome is not None or self.finished:
             return
         self.pacer.start(local_delivery(self.context).sample_lock, name=f"metronome {self.get_fully_qualified_name()}")
 
@@ -442,31 +441,16 @@ class PlantNode(Node):
         return None if self.pacer is None else self.pacer.report().to_dict()
 
     def _publish_diagnostics(self) -> None:
-        status = DiagnosticStatus(name=f"{self.get_fully_qualified_name()}: {self.mode}",
-                                  hardware_id=self.claim.rig_id, level=DiagnosticStatus.OK, message="ok")
-        values = {"sample_index": self.sim.index, "rate_hz": self.sim.rate_hz, "model": self.sim.model.name,
-                  "unpublished_messages": self.unpublished.count}
-        if self.unpublished.count:
-            status.level, status.message = DiagnosticStatus.WARN, "messages not published: a slow subscriber"
-        if self.schedule is not None:
-            report = self.schedule.report(time.monotonic())
-            values.update(report.to_dict())
-            if not report.holds_rate:
-                status.level, status.message = DiagnosticStatus.ERROR, f"cannot hold {report.rate_hz:g} Hz"
-            elif self.schedule.behind:
-                status.level, status.message = DiagnosticStatus.WARN, "behind schedule"
-        else:
-            values["peer_silent"] = self._peer_silent
-            if self._peer_silent:
-                status.level, status.message = DiagnosticStatus.WARN, "lock-step peer silent"
-        if self.claims.conflict:
-            status.level, status.message = DiagnosticStatus.ERROR, "a second plant claims this rig"
-        if self.faulted:
-            status.level = DiagnosticStatus.ERROR
-        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
-        array = DiagnosticArray(status=[status])
-        array.header.stamp = self.get_clock().now().to_msg()
-        self.pub_diagnostics.publish(array)
+        pacer, schedule = self.pacer, self.schedule
+        health = PlantHealth(
+            name=f"{self.get_fully_qualified_name()}: {self.mode}", rig_id=self.claim.rig_id,
+            sample_index=self.sim.index, rate_hz=self.sim.rate_hz, model=self.sim.model.name,
+            unpublished_messages=self.unpublished.count,
+            # (the pacer's report holds the sample lock: the metronome's thread updates the schedule)
+            realtime=None if pacer is None or schedule is None else pacer.report(),
+            behind=schedule is not None and schedule.behind,
+            peer_silent=self._peer_silent, second_plant=self.claims.conflict, faulted=self.faulted)
+        self.pub_diagnostics.publish(diagnostic_array(health, self.get_clock().now().to_msg()))
 
 
 def main(args: list[str] | None = None) -> None:

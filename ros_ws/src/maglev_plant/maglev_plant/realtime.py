@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 #: Warnings while behind: at most one per this many seconds.
 WARN_PERIOD_S = 1.0
-#: Samples computed in one timer callback at most, so a plant far behind still serves its
-#: subscriptions, services and stop signal between bursts.
+#: Samples computed in one tick at most: the metronome lets go of the sample lock between bursts, so
+#: a plant far behind still lets a law switch, its diagnostics and a stop in between.
 MAX_BURST = 200
 
 
