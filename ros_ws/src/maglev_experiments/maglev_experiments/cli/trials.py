@@ -170,7 +170,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                    help="design the law on the model with these overrides instead of --set's (repeatable, SI), "
                    "e.g. --set thickness_m=0.18e-3 --design-set thickness_m=0.3e-3")
     r.add_argument("--design-params", metavar="SET",
-                   help="design the law on this parameter set (name or YAML path) instead of --params', e.g. "
+                   help="design the law on this parameter set (name or YAML path) instead of the --params set, e.g. "
                    "--params hasegawa2006_rig --design-params hasegawa2006: the paper's model flown on the rig's")
     r.add_argument("--bias", choices=("levitated", "design"), default="levitated",
                    help="with --design-set or --design-params: run the law at the flown plant's equilibrium "
