@@ -96,7 +96,7 @@ PLATE = ["trials", "run", "--model", "plate_hasegawa", "--law", "lqr", "--impuls
 
 def test_the_papers_model_designed_and_the_rigs_flown_from_the_cli(capsys):
     # the 5-mode LQR on the 21-mode rig plate: the unmodelled (2,0) mode takes the plate to a magnet
-    # (rig_modes: a real closed-loop pole at +22.8 rad/s); on its own model the same law holds it
+    # (rig_modes: a closed-loop pole at +10.6 rad/s, at the 40 mm pitch); on its own model the same law holds it
     assert main([*PLATE, "--params", "hasegawa2006_rig", "--design-params", "hasegawa2006", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["spec"]["design_parameter_set"] == "hasegawa2006" and out["spec"]["parameter_set"] == "hasegawa2006_rig"

@@ -75,6 +75,10 @@ def test_report_on_a_tiny_configuration(tmp_path):
         assert s["figures"][key].endswith(".png") and (tmp_path / s["figures"][key].split("/")[-1]).is_file()
     assert (tmp_path / "controllers" / "plate_mu.npz").is_file()
     assert s["mu_design"]["cover_check"] and all(c["holds"] for c in s["mu_design"]["cover_check"])
+    # the pair-pitch study: the shipped 40 mm leaves the rig plate minimum phase, the earlier 100 mm not
+    pitch = {(r["pitch_m"], r["thickness_m"]): r for r in s["pair_pitch"]}
+    assert not pitch[(0.1, 0.18e-3)]["minimum_phase"] and pitch[(0.04, 0.18e-3)]["minimum_phase"]
+    assert "## The pair pitch" in text
 
 
 def test_run_rejects_bad_options(tmp_path):

@@ -95,3 +95,18 @@ def test_gamma_stays_above_mu_because_wza_reaches_one_far_above_the_analysis_gri
     assert sigma(1e9) == pytest.approx(1.0, abs=0.01)
     wza = hz.wza()[0]
     assert abs(wza(1e5j)) < 0.01 and abs(wza(1e9j)) > 0.99
+
+
+def test_the_mu_law_holds_the_modes_the_magnets_pull_out_and_loses_the_rig_to_spill_over(tmp_path) -> None:
+    # at the 40 mm pitch the sensors see the rotations the magnets pull on (no RHP zero), and the
+    # 5-mode mu law holds the first 10 rig modes, (2,0), (2,1) and (1,2) with negative net stiffness
+    # among them on the 0.18 mm plate; (2,2) above the design's band takes the loop
+    from maglev_experiments.repro.hasegawa2006.problem import design_plate_mu
+
+    made = design_plate_mu(tmp_path / "plate_mu.npz")
+    assert made.success and made.path is not None
+    mu = design(hc.plate(hc.DESIGN_THICKNESS_M), "mu", 1000.0, {"controller_file": str(made.path)})
+    rows = mode_study({"mu": mu}, thickness_m=0.18e-3, counts=[8, 10, 11])
+    assert sum(r.net_stiffness_s2 < 0 for r in mode_study({"mu": mu}, thickness_m=0.18e-3, counts=[6, 7, 8])) == 3
+    assert rows[0].stable["mu"] and rows[1].stable["mu"]
+    assert rows[2].mode == (2, 2) and not rows[2].stable["mu"] and rows[2].worst_pole_rad_s["mu"].real > 1.0

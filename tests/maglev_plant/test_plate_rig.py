@@ -51,7 +51,8 @@ def test_the_rig_equilibrium_balances_the_bent_plate_with_every_sensor_at_5_mm(r
     assert eq.success and eq.residual <= EQUILIBRIUM_RESIDUAL_TOL
     assert np.allclose(rig.gaps_m(eq.x), 5e-3, atol=1e-12)
     gaps = rig.magnet_gaps_m(eq.x)
-    assert gaps.max() - gaps.min() > 1e-3  # the 0.3 mm plate sags between its magnets: not flat any more
+    # the 0.3 mm plate bends under its pairs (0.39 mm across a pair at the 40 mm pitch): not flat any more
+    assert gaps.max() - gaps.min() > 0.3e-3
     # the magnets carry the weight: sum of F = (Leff / 2)(i / g)^2 over the ten magnets = m g
     p = rig.params
     currents = eq.x[2 * rig.n_modes:]

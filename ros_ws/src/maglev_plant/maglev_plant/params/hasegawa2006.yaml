@@ -14,12 +14,22 @@ notes: >
   width (4.83 Hz), as the paper's "rigid modes plus the first elastic mode in y" (section 4).
   Magnet positions (the figure did not survive) are chosen, not printed: three frames along x at
   y = -b, 0, +b; pairs 1..4 on the side frames at (+a, +b), (-a, +b), (-a, -b), (+a, -b), pair 5 at the
-  centre; the two magnets of a pair sit at x = x_c -+ 0.05 m (100 mm apart along the frame) with the
-  sensor at the pair midpoint (x_c, y_c). b = 0.203394 m solves 4 F1 Y2(b / L_y) + F5 Y2(0) = 0 (zero
-  static load on the (0,2) mode) and a = 0.266568 m solves 2 F1 (X2((a - d) / L_x) + X2((a + d) / L_x)) +
+  centre; the two magnets of a pair sit at x = x_c -+ 0.02 m (a 40 mm pair pitch along the frame) with
+  the sensor at the pair midpoint (x_c, y_c). b = 0.203394 m solves 4 F1 Y2(b / L_y) + F5 Y2(0) = 0 (zero
+  static load on the (0,2) mode) and a = 0.270468 m solves 2 F1 (X2((a - d) / L_x) + X2((a + d) / L_x)) +
   F5 X2(d / L_x) = 0 (zero static load on the (2,0) mode, if selected), with X2 = Y2 the first elastic
   free-free beam function and F5 / F1 = 3.21 / 1.85 from Table 1; pitch, roll and twist loads vanish
   by symmetry, so the 5-mm equilibrium is flat (all ten magnet gaps 5 mm) and reproduces F1, F5.
+  Built by maglev_plant.models.plate_layout.frame_layout(pair_pitch_m). The pitch is the one free
+  choice, and it decides whether the rig's many-mode plate can be held at all: a pair's one current and
+  its one sensor between the magnets neither see nor resist the plate rotating under the pair, which the
+  magnets pull on with a stiffness ~ 2 F d^2 / g. At a 100 mm pitch (earlier releases) the rig plate
+  (hasegawa2006_rig) then has a right-half-plane transmission zero beside its unstable poles (16.2 vs
+  13.3 rad/s at 0.3 mm, 26.0 vs 26.0 rad/s at 0.18 mm), which bounds every law's sensitivity peak far
+  above any usable value; at 60 mm there is one on the 0.18 mm plate, at 50 mm one on the 0.15 mm plate
+  (the thin end of the design's uncertainty range), at 45 and 40 mm none from 0.15 to 0.3 mm. The paper
+  levitated both plates, so its pairs were that close or closer: 40 mm, with a 5 mm margin on the widest
+  such pitch (maglev_experiments.repro.hasegawa2006.holding).
   The paper's model has no eddy-current drag (eddy_damping_n_s_m = 0; the rig plant hasegawa2006_rig has it).
   Assumed (not in the paper): the external force acts at the plate centre; contact at a magnet gap of
   0.5 mm (the force law is singular at 0); a catcher at 12 mm; eddy-current sensors 0..10 mm on a
@@ -43,14 +53,13 @@ parameters:
   leakage_inductance_h: 0.189
   inductance_gap_m: 5.0e-3
   resistance_ohm: [20.6, 20.6, 20.6, 20.6, 20.6]
-  magnet_x_m: [0.2165675605858202, 0.3165675605858202, -0.3165675605858202, -0.2165675605858202,
-               -0.3165675605858202, -0.2165675605858202, 0.2165675605858202, 0.3165675605858202,
-               -0.05, 0.05]
-  magnet_y_m: [0.20339389300017363, 0.20339389300017363, 0.20339389300017363, 0.20339389300017363,
-               -0.20339389300017363, -0.20339389300017363, -0.20339389300017363, -0.20339389300017363,
-               0.0, 0.0]
-  sensor_x_m: [0.2665675605858202, -0.2665675605858202, -0.2665675605858202, 0.2665675605858202, 0.0]
-  sensor_y_m: [0.20339389300017363, 0.20339389300017363, -0.20339389300017363, -0.20339389300017363, 0.0]
+  magnet_x_m: [0.2504680898523074, 0.29046808985230743, -0.29046808985230743, -0.2504680898523074,
+               -0.29046808985230743, -0.2504680898523074, 0.2504680898523074, 0.29046808985230743, -0.02,
+               0.02]
+  magnet_y_m: [0.2033938930001736, 0.2033938930001736, 0.2033938930001736, 0.2033938930001736,
+               -0.2033938930001736, -0.2033938930001736, -0.2033938930001736, -0.2033938930001736, 0.0, 0.0]
+  sensor_x_m: [0.2704680898523074, -0.2704680898523074, -0.2704680898523074, 0.2704680898523074, 0.0]
+  sensor_y_m: [0.2033938930001736, 0.2033938930001736, -0.2033938930001736, -0.2033938930001736, 0.0]
   force_x_m: 0.0
   force_y_m: 0.0
   setpoint_gap_m: 5.0e-3

@@ -10,15 +10,19 @@ notes: >
   (4,2) 24.4, (0,4) 26.1, (3,3) 26.5, (1,4) 27.6 Hz (0.3 mm; they scale with h). The next ones (32 Hz
   and up) are left out: their Kelvin-Voigt damping ratios exceed 10 % (the damping grows with
   frequency), and their net stiffness with the magnets is positive and large. The low elastic modes
-  are barely damped: (2,0) has a damping ratio of 0.9 %. At the magnet positions of hasegawa2006, (2,0)
-  and (2,1) have a negative net stiffness on the 0.3 mm plate (the magnets' 2F/g exceeds the bending
-  stiffness), eight added modes on the 0.18 mm plate (maglev_experiments.repro.hasegawa2006.rig_modes):
-  not yet the default of the plant node and the trials, because no 5-mode law holds them there.
+  are barely damped: (2,0) has a damping ratio of 0.9 %. At the magnet positions of hasegawa2006 (40 mm
+  pair pitch), (2,0) and (2,1) have a negative net stiffness on the 0.3 mm plate (the magnets' 2F/g
+  exceeds the bending stiffness), five added modes on the 0.18 mm plate
+  (maglev_experiments.repro.hasegawa2006.rig_modes); the sensors see them (the plant has no
+  right-half-plane zero: repro.hasegawa2006.holding), and the 5-mode mu law holds the first 10 modes
+  on both plates, the LQR not (0.3 mm) or up to 8 (0.18 mm). Not yet the default of the plant node and
+  the trials: every 5-mode law loses the loop once (2,2) is in (11.1 Hz at 0.3 mm, 6.65 Hz at 0.18 mm),
+  spill-over into modes above the design's band.
   eddy_damping_n_s_m: eddy currents in the plate under each magnet when its gap changes, estimated for
   a sheet of conductivity sigma = 6e6 S/m (galvanised low-carbon steel), thickness h = 0.3 mm, under a
   pole of radius R = 15 mm (not in the paper: a 30 mm pole) at the 5 mm gap carrying F = 0.93 N per
   magnet: c = sigma h R^2 mu0 F / (8 g^2) = 2.4e-3 N s/m (ring currents of a uniform flux change over
-  the pole face). On the modal rates that is c Phi_m^T Phi_m: 0.022 1/s on the heave (10 c / m), 0.015 1/s on
+  the pole face). On the modal rates that is c Phi_m^T Phi_m: 0.022 1/s on the heave (10 c / m), 0.012 1/s on
   (2,0), against the 0.30 1/s of (2,0)'s Kelvin-Voigt damping: small, and kept as the estimate it is.
 parameters:
   gravity_m_s2: 9.81
@@ -36,14 +40,13 @@ parameters:
   leakage_inductance_h: 0.189
   inductance_gap_m: 5.0e-3
   resistance_ohm: [20.6, 20.6, 20.6, 20.6, 20.6]
-  magnet_x_m: [0.2165675605858202, 0.3165675605858202, -0.3165675605858202, -0.2165675605858202,
-               -0.3165675605858202, -0.2165675605858202, 0.2165675605858202, 0.3165675605858202,
-               -0.05, 0.05]
-  magnet_y_m: [0.20339389300017363, 0.20339389300017363, 0.20339389300017363, 0.20339389300017363,
-               -0.20339389300017363, -0.20339389300017363, -0.20339389300017363, -0.20339389300017363,
-               0.0, 0.0]
-  sensor_x_m: [0.2665675605858202, -0.2665675605858202, -0.2665675605858202, 0.2665675605858202, 0.0]
-  sensor_y_m: [0.20339389300017363, 0.20339389300017363, -0.20339389300017363, -0.20339389300017363, 0.0]
+  magnet_x_m: [0.2504680898523074, 0.29046808985230743, -0.29046808985230743, -0.2504680898523074,
+               -0.29046808985230743, -0.2504680898523074, 0.2504680898523074, 0.29046808985230743, -0.02,
+               0.02]
+  magnet_y_m: [0.2033938930001736, 0.2033938930001736, 0.2033938930001736, 0.2033938930001736,
+               -0.2033938930001736, -0.2033938930001736, -0.2033938930001736, -0.2033938930001736, 0.0, 0.0]
+  sensor_x_m: [0.2704680898523074, -0.2704680898523074, -0.2704680898523074, 0.2704680898523074, 0.0]
+  sensor_y_m: [0.2033938930001736, 0.2033938930001736, -0.2033938930001736, -0.2033938930001736, 0.0]
   force_x_m: 0.0
   force_y_m: 0.0
   setpoint_gap_m: 5.0e-3

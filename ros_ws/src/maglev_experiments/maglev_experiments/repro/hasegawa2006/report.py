@@ -205,6 +205,7 @@ def run(out_dir: str | Path, *, trials: int = 20, scheduler: Any = "local", work
                           "min_drift_failure": min(drift[False], default=None)}
     summary["cases"] = cases
     summary["rig_modes"] = _rig_modes(controllers)
+    summary["pair_pitch"] = _pair_pitch()
     summary["mu_units"] = _mu_units(out, rate_hz=rate_hz, at_s=at_s, duration_s=duration_s, band_m=band_m,
                                     hold_s=hold_s, rest_gap_m=rest_gap_m)
     if record:
@@ -227,6 +228,15 @@ def _rig_modes(controllers: dict[str, Any]) -> dict[str, Any]:
              "stable": r.stable, "worst_pole_real_rad_s": {k: v.real for k, v in r.worst_pole_rad_s.items()}}
             for r in mode_study(controllers, thickness_m=h)]
     return out
+
+
+def _pair_pitch() -> list[dict[str, Any]]:
+    """The rig plate's right-half-plane zeros against the pair pitch (:mod:`holding`)."""
+    from maglev_experiments.repro.hasegawa2006.holding import pitch_study
+
+    return [{"pitch_m": r.pitch_m, "thickness_m": r.thickness_m, "rhp_poles_rad_s": list(r.rhp_poles_rad_s),
+             "rhp_zeros_rad_s": list(r.rhp_zeros_rad_s), "sensitivity_bound": r.sensitivity_bound,
+             "minimum_phase": r.minimum_phase} for r in pitch_study()]
 
 
 def _mu_units(out: Path, **kw: Any) -> list[dict[str, Any]]:

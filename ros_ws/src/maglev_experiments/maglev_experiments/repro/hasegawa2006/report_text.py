@@ -171,6 +171,7 @@ def report_text(summary: Mapping[str, Any]) -> str:
               + ", ".join(f"`{c['trials']['csv']}`" for c in summary["cases"].values()), ""]
     lines += _recorded(summary.get("recorded") or {})
     lines += _mu_units(summary.get("mu_units") or [])
+    lines += _pair_pitch(summary.get("pair_pitch") or [])
     lines += _rig_modes(summary.get("rig_modes") or {})
     lines += _differ(summary)
     return "\n".join(lines)
@@ -193,6 +194,27 @@ def _mu_units(rows: list[Mapping[str, Any]]) -> list[str]:
         text = " / ".join("never" if v is None else f"{v:.3g} s" for v in settle.values()) if settle else ""
         rp = "" if r["rp_peak"] is None else f"{r['rp_peak']:.3g}"
         lines.append(f"| {r['unit']} | {r['output_scale']:g} | {r['peak_mu']:.3g} | {r['gamma']:.3g} | {rp} | {text} |")
+    return [*lines, ""]
+
+
+def _pair_pitch(rows: list[Mapping[str, Any]]) -> list[str]:
+    """Whether any law can hold the rig plate, against the pair pitch (``pair_pitch``)."""
+    if not rows:
+        return []
+    lines = ["## The pair pitch: can any law hold the rig plate?", "",
+             "A pair's one current and its one sensor between the two magnets neither see nor resist the plate "
+             "rotating under the pair, and the magnets pull on that rotation (about 2 F d^2 / g per pair, d half "
+             "the pitch). Where they win, the plant from the 5 pair voltages to the 5 gaps of the 21-mode rig "
+             "plate has a right-half-plane zero, and every stabilising law's sensitivity peak is at least the "
+             "pole-zero bound (Skogestad & Postlethwaite ch. 6, one zero and one pole, output directions "
+             "included; the largest over the pairs). The paper gives no positions; the shipped layout has a "
+             "40 mm pitch (earlier releases 100 mm).", "",
+             "| pitch | plate | RHP poles (rad/s) | RHP zeros (rad/s) | bound on peak S |", "|---|---|---|---|---|"]
+    for r in rows:
+        poles = ", ".join(f"{p:.1f}" for p in r["rhp_poles_rad_s"])
+        zeros = ", ".join(f"{z:.2f}" for z in r["rhp_zeros_rad_s"]) or "none"
+        lines.append(f"| {r['pitch_m'] * 1e3:.0f} mm | {r['thickness_m'] * 1e3:.2f} mm | {poles} | {zeros} | "
+                     f"{r['sensitivity_bound']:.3g} |")
     return [*lines, ""]
 
 
