@@ -78,7 +78,7 @@ def test_report_on_a_tiny_configuration(tmp_path):
     # the pair-pitch study: the shipped 40 mm leaves the rig plate minimum phase, the earlier 100 mm not
     pitch = {(r["pitch_m"], r["thickness_m"]): r for r in s["pair_pitch"]}
     assert not pitch[(0.1, 0.18e-3)]["minimum_phase"] and pitch[(0.04, 0.18e-3)]["minimum_phase"]
-    assert "## The pair pitch" in text
+    assert "## The pair pitch" in text and (tmp_path / "pair_pitch.png").is_file()
 
 
 def test_run_rejects_bad_options(tmp_path):

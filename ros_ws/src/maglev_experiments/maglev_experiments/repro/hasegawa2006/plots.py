@@ -1,4 +1,5 @@
-"""Figures of the Hasegawa (2006) reproduction: weights (Figs. 7, 8) and impulse transients (Figs. 9, 10)."""
+"""Figures of the Hasegawa (2006) reproduction: weights (Figs. 7, 8), impulse transients (Figs. 9, 10)
+and the pair-pitch study."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ import numpy as np
 
 from maglev_experiments.repro.hasegawa2006.cases import Transient
 
-__all__ = ["plot_transients", "plot_weights"]
+__all__ = ["plot_pair_pitch", "plot_transients", "plot_weights"]
 
 
 def _plt():  # -> matplotlib.pyplot
@@ -66,6 +67,27 @@ def plot_transients(path: Path, cases: Mapping[str, Transient], title: str, setp
                     ax.axhline((setpoint_m + s * band_m) * 1e3, color="0.6", lw=0.5, ls="--")
             ax.grid(True, lw=0.3)
     fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_pair_pitch(path: Path, rows: Sequence[Mapping[str, float]], shipped_pitch_m: float) -> Path:
+    """The pole-zero bound on the sensitivity peak against the pair pitch (mm), one line per plate
+    (``rows``: the report's ``pair_pitch`` entries); 1 = no right-half-plane zero."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    for h in sorted({r["thickness_m"] for r in rows}, reverse=True):
+        mine = sorted((r["pitch_m"], r["sensitivity_bound"]) for r in rows if r["thickness_m"] == h)
+        ax.semilogy([p * 1e3 for p, _ in mine], [b for _, b in mine], "o-", label=f"{h * 1e3:.2f} mm plate")
+    ax.axhline(2.0, color="0.5", lw=0.6, ls="--", label="peak |S| = 2 (a usual limit)")
+    ax.axvline(shipped_pitch_m * 1e3, color="k", lw=0.6, ls=":", label="shipped pitch")
+    ax.set_xlabel("pair pitch (mm)")
+    ax.set_ylabel("lower bound on peak |S|")
+    ax.set_title("Rig plate (21 modes): RHP zero-pole bound vs pair pitch")
+    ax.grid(True, which="both", lw=0.3)
+    ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -20,10 +20,11 @@ import numpy as np
 from maglev_experiments.repro.hasegawa2006 import cases as hc
 from maglev_experiments.repro.hasegawa2006 import problem as hz
 from maglev_experiments.repro.hasegawa2006 import study
-from maglev_experiments.repro.hasegawa2006.plots import plot_transients, plot_weights
+from maglev_experiments.repro.hasegawa2006.plots import plot_pair_pitch, plot_transients, plot_weights
 from maglev_experiments.repro.hasegawa2006.report_text import report_text
 from maglev_experiments.simulation.runner import design
 from maglev_experiments.simulation.trials import ImpulseSpec, Randomisation, TrialSpec, run_trials
+from maglev_plant.models.plate_layout import SHIPPED_PAIR_PITCH_M
 
 __all__ = ["PAPER", "run"]
 
@@ -206,6 +207,8 @@ def run(out_dir: str | Path, *, trials: int = 20, scheduler: Any = "local", work
     summary["cases"] = cases
     summary["rig_modes"] = _rig_modes(controllers)
     summary["pair_pitch"] = _pair_pitch()
+    summary["figures"]["pair_pitch"] = str(plot_pair_pitch(out / "pair_pitch.png", summary["pair_pitch"],
+                                                           SHIPPED_PAIR_PITCH_M))
     summary["mu_units"] = _mu_units(out, rate_hz=rate_hz, at_s=at_s, duration_s=duration_s, band_m=band_m,
                                     hold_s=hold_s, rest_gap_m=rest_gap_m)
     if record:

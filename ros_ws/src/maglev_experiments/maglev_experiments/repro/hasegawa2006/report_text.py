@@ -5,6 +5,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
+from maglev_plant.models.plate_layout import SHIPPED_PAIR_PITCH_M
+
 __all__ = ["report_text"]
 
 
@@ -208,7 +210,7 @@ def _pair_pitch(rows: list[Mapping[str, Any]]) -> list[str]:
              "plate has a right-half-plane zero, and every stabilising law's sensitivity peak is at least the "
              "pole-zero bound (Skogestad & Postlethwaite ch. 6, one zero and one pole, output directions "
              "included; the largest over the pairs). The paper gives no positions; the shipped layout has a "
-             "40 mm pitch (earlier releases 100 mm).", "",
+             f"{SHIPPED_PAIR_PITCH_M * 1e3:.0f} mm pitch (earlier releases 100 mm). Figure: `pair_pitch.png`.", "",
              "| pitch | plate | RHP poles (rad/s) | RHP zeros (rad/s) | bound on peak S |", "|---|---|---|---|---|"]
     for r in rows:
         poles = ", ".join(f"{p:.1f}" for p in r["rhp_poles_rad_s"])
