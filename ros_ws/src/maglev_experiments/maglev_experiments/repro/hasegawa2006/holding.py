@@ -64,6 +64,11 @@ def _gap_rows(lin: LinearModel) -> np.ndarray:
     return np.flatnonzero(np.asarray(lin.output_kinds) == "position")
 
 
+def _unit_columns(m: np.ndarray) -> np.ndarray:
+    norms = np.linalg.norm(m, axis=0)
+    return m / np.where(norms > 0, norms, 1.0)
+
+
 def rhp_zeros(lin: LinearModel) -> tuple[np.ndarray, np.ndarray]:
     """``(zeros, directions)``: the finite right-half-plane transmission zeros (rad/s) of ``lin``'s
     inputs to its gap outputs (a square plant) and their output directions (one unit column each)."""
@@ -76,26 +81,33 @@ def rhp_zeros(lin: LinearModel) -> tuple[np.ndarray, np.ndarray]:
     mass = np.block([[np.eye(n), np.zeros((n, m))], [np.zeros((m, n + m))]])
     values, left = eig(pencil, mass, left=True, right=False)
     keep = np.isfinite(values) & (np.abs(values) < FINITE_ZERO_LIMIT_RAD_S) & (values.real > RHP_TOL_RAD_S)
-    directions = left[n:, keep]
-    norms = np.linalg.norm(directions, axis=0)
-    return values[keep], directions / np.where(norms > 0, norms, 1.0)
+    return values[keep], _unit_columns(left[n:, keep])
+
+
+def _bound(poles: np.ndarray, y_p: np.ndarray, zeros: np.ndarray, y_z: np.ndarray) -> float:
+    """The largest one-zero-one-pole bound over the pairs of right-half-plane ``zeros`` and
+    ``poles`` with their unit output directions (columns of ``y_z``, ``y_p``); 1.0 if none."""
+    bound = 1.0
+    for i, z in enumerate(zeros):
+        for j, p in enumerate(poles):
+            cos2 = float(abs(np.vdot(y_z[:, i], y_p[:, j])) ** 2)
+            ratio = abs(z + np.conj(p)) / max(abs(z - p), 1e-300)
+            bound = max(bound, float(np.sqrt((1 - cos2) + cos2 * ratio**2)))
+    return bound
+
+
+def _rhp_poles(lin: LinearModel) -> tuple[np.ndarray, np.ndarray]:
+    """``(poles, directions)``: the right-half-plane poles of ``lin`` (rad/s) and their unit output
+    directions on the gaps."""
+    poles, vectors = np.linalg.eig(lin.A)
+    keep = poles.real > RHP_TOL_RAD_S
+    return poles[keep], _unit_columns(lin.C[_gap_rows(lin)] @ vectors[:, keep])
 
 
 def sensitivity_bound(lin: LinearModel) -> float:
     """The largest one-zero-one-pole lower bound on ``||S||_inf`` over ``lin``'s right-half-plane
     zero-pole pairs, output directions included (1.0 if it has no such zero or pole)."""
-    zeros, y_z = rhp_zeros(lin)
-    poles, vectors = np.linalg.eig(lin.A)
-    keep = poles.real > RHP_TOL_RAD_S
-    y_p = lin.C[_gap_rows(lin)] @ vectors[:, keep]
-    y_p = y_p / np.linalg.norm(y_p, axis=0)
-    bound = 1.0
-    for i, z in enumerate(zeros):
-        for j, p in enumerate(poles[keep]):
-            cos2 = float(abs(np.vdot(y_z[:, i], y_p[:, j])) ** 2)
-            ratio = abs(z + np.conj(p)) / max(abs(z - p), 1e-300)
-            bound = max(bound, float(np.sqrt((1 - cos2) + cos2 * ratio**2)))
-    return bound
+    return _bound(*_rhp_poles(lin), *rhp_zeros(lin))
 
 
 def pitch_study(pitches_m: Sequence[float] = PITCHES_M, thicknesses_m: Sequence[float] = THICKNESSES_M, *,
@@ -107,8 +119,8 @@ def pitch_study(pitches_m: Sequence[float] = PITCHES_M, thicknesses_m: Sequence[
         layout = frame_layout(float(pitch))
         for h in thicknesses_m:
             lin = load_model("plate_hasegawa", parameter_set, {**layout, "thickness_m": float(h)}).linearize()
-            poles = np.linalg.eigvals(lin.A)
-            zeros, _ = rhp_zeros(lin)
-            rows.append(PitchRow(float(pitch), float(h), tuple(np.sort(poles.real[poles.real > RHP_TOL_RAD_S])),
-                                 tuple(np.sort(zeros.real)), sensitivity_bound(lin)))
+            poles, y_p = _rhp_poles(lin)
+            zeros, y_z = rhp_zeros(lin)
+            rows.append(PitchRow(float(pitch), float(h), tuple(np.sort(poles.real)), tuple(np.sort(zeros.real)),
+                                 _bound(poles, y_p, zeros, y_z)))
     return rows

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import control as ct
 import numpy as np
@@ -35,6 +35,9 @@ from maglev_control.robust.blocks import BlockStructure
 from maglev_control.robust.errors import OptionError
 from maglev_control.robust.problems import MuProblem, register_problem
 from maglev_control.robust.systems import freq_grid, freqresp
+
+if TYPE_CHECKING:
+    from maglev_control.robust.dk import SynthesisResult
 
 N_PAIRS = 5
 DESIGN_THICKNESS_M = 0.3e-3
@@ -270,18 +273,22 @@ def design_plate_mu(
     max_iter: int = 4,
     check_thickness_m: tuple[float, ...] = (0.3e-3, 0.18e-3),
     rate_hz: float = 1000.0,
+    dk_result: SynthesisResult | None = None,
 ) -> PlateMuDesign:
     """D-K (``max_iter`` iterations, the paper's 4), then the lowest balanced-truncation order that
     keeps the nominal loop stable, RS and RP mu peaks below 1 and the linear loops at
     ``check_thickness_m`` stable, continuous and sampled at ``rate_hz``; writes the controller
-    file to ``path`` if given."""
+    file to ``path`` if given. ``dk_result``: a D-K result already run on this ``options``' problem
+    (``maglev_control.robust.dk.dk_iteration``), reduced instead of running D-K again."""
     from maglev_control.robust.analysis import analyze
     from maglev_control.robust.dk import DKOptions, dk_iteration
     from maglev_control.robust.reduce import reduce_controller
 
     opts = options or PlateMuOptions()
     prob = hasegawa_problem(opts)
-    res = dk_iteration(prob, DKOptions(max_iter=max_iter, patience=max_iter))
+    res = dk_result
+    if res is None:
+        res = dk_iteration(prob, DKOptions(max_iter=max_iter, patience=max_iter))
     if not res.success or res.controller is None:
         return PlateMuDesign(False, res.message, None, 0, 0, res.history, np.inf, np.inf, None)
     k = res.controller

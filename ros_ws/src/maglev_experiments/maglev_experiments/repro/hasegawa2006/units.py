@@ -46,17 +46,18 @@ def units_study(out_dir: str | Path, scales: Sequence[float] = tuple(UNIT_NAMES)
     """The D-K peak at each unit of ``scales``; transients (lift-off from ``rest_gap_m``, the impulse
     sized for 1 mm at ``at_s``) for the unit whose final peak mu is nearest 1. Controller files go to
     ``out_dir``."""
-    from maglev_control.robust.dk import DKOptions, dk_iteration
+    from maglev_control.robust.dk import DKOptions, SynthesisResult, dk_iteration
     from maglev_experiments.simulation.runner import design
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     peaks: list[tuple[float, float, float]] = []
+    results: dict[float, SynthesisResult] = {}
     for scale in scales:
         if not scale > 0:
             raise ValueError(f"scales: each must be positive, not {scale!r}")
-        res = dk_iteration(hz.hasegawa_problem(hz.PlateMuOptions(output_scale=float(scale))),
-                           DKOptions(max_iter=4, patience=4))
+        res = results[float(scale)] = dk_iteration(
+            hz.hasegawa_problem(hz.PlateMuOptions(output_scale=float(scale))), DKOptions(max_iter=4, patience=4))
         last = res.history[-1] if res.history else None
         peaks.append((float(scale), float("inf") if last is None else last.peak_mu,
                       float("inf") if last is None else last.gamma))
@@ -67,7 +68,8 @@ def units_study(out_dir: str | Path, scales: Sequence[float] = tuple(UNIT_NAMES)
         success, rp = True, None
         if scale == chosen:
             made = hz.design_plate_mu(out / f"plate_mu_scale{scale:g}.npz",
-                                      options=hz.PlateMuOptions(output_scale=scale), rate_hz=rate_hz)
+                                      options=hz.PlateMuOptions(output_scale=scale), rate_hz=rate_hz,
+                                      dk_result=results[scale])
             success, rp = made.success, made.rp_peak
             if made.success and made.path is not None:
                 nominal = hc.plate(hc.DESIGN_THICKNESS_M)
