@@ -87,3 +87,80 @@ def test_settings_reject_bad_noise() -> None:
 
     with pytest.raises(SettingsError, match="gap_noise_m"):
         LQRSettings(gap_noise_m=0.0)
+
+
+# -- the difference form (Hasegawa eq. 19: the state read from the measurements) ------------------
+@pytest.fixture(scope="module")
+def plate():
+    from maglev_plant.models import load_model
+
+    return load_model("plate_hasegawa").linearize()
+
+
+def test_difference_form_is_the_continuous_gain_on_positions_differences_and_currents(plate) -> None:
+    from maglev_control.runtime import ControllerRuntime
+
+    settings = {"q_gap": 1.0, "q_velocity": 1.0, "q_current": 1.0, "r": 1.0, "estimator": "difference",
+                "discretization": "backward", "derivative_filter_s": 0.0}
+    ctrl = get_law("lqr").design(plate, DT_1KHZ, LQRSettings().updated(settings))
+    K = np.array(ctrl.metadata["K_continuous"])
+    K_c, _, _ = control.lqr(plate.A, plate.B, np.eye(15), np.eye(5))
+    np.testing.assert_allclose(K / np.abs(K).max(), K_c / np.abs(K).max(), rtol=0, atol=1e-8)  # eq. (20)
+    # the paper's law by hand: q = Phi_s^-1 (gaps - y_ref), rate = (q_k - q_{k-1}) / dt, currents measured
+    to_q = np.linalg.inv(plate.C[:5, :5])
+    rng = np.random.default_rng(4)
+    run = ControllerRuntime(ctrl)
+    q_prev = np.zeros(5)
+    for _ in range(3):
+        y = plate.y_eq + np.r_[rng.uniform(-1e-6, 1e-6, 5), rng.uniform(-1e-3, 1e-3, 5)]  # inside the +-30 V
+        q = to_q @ (y[:5] - plate.y_eq[:5])
+        expected = plate.u_eq - K @ np.r_[q, (q - q_prev) / DT_1KHZ, y[5:] - plate.y_eq[5:]]
+        command, saturated = run.step(y)
+        assert not saturated.any()
+        np.testing.assert_allclose(command, expected, rtol=1e-9, atol=1e-9)
+        q_prev = q
+
+
+def test_difference_form_converges_to_the_continuous_design(ball_plant) -> None:
+    law = get_law("lqr")
+    K = -law.design(ball_plant, DT_1KHZ).Cc  # the continuous gain, the same in both forms
+    design = np.linalg.eigvals(ball_plant.A - ball_plant.B @ K).real.max()
+    errors = []
+    for rate_hz in (1e3, 1e4, 1e5):
+        ctrl = law.design(ball_plant, 1.0 / rate_hz, law.default_settings(ball_plant).updated(
+            {"estimator": "difference"}))
+        report = check_nominal_stability(ball_plant, ctrl)
+        assert report.stable_discrete and report.stable_continuous, report.message
+        slowest = np.log(np.abs(report.closed_loop_poles_discrete)).max() * rate_hz
+        errors.append(abs(slowest - design))
+    assert errors[0] > errors[1] > errors[2] and errors[2] < 0.005 * abs(design)
+
+
+def test_difference_form_refuses_a_plant_with_more_modes_than_sensors() -> None:
+    from maglev_control.errors import LawDesignError
+    from maglev_plant.models import load_model
+
+    rig = load_model("plate_hasegawa", "hasegawa2006_rig", {
+        "mode_x_index": (0, 1, 0, 1, 0, 2), "mode_y_index": (0, 0, 1, 1, 2, 0),
+        "amplifier_bandwidth_hz": 0.0, "sensor_filter_hz": 0.0}).linearize()
+    with pytest.raises(LawDesignError, match="needs the Kalman form"):
+        get_law("lqr").design(rig, DT_1KHZ, LQRSettings(estimator="difference", r=1.0))
+
+
+def test_an_unknown_estimator_names_the_setting() -> None:
+    from maglev_control.errors import SettingsError
+
+    with pytest.raises(SettingsError, match="estimator"):
+        LQRSettings(estimator="luenberger")
+
+
+def test_difference_form_refuses_a_plant_with_lag_states_and_says_what_it_has() -> None:
+    from maglev_control.errors import LawDesignError
+    from maglev_plant.models import load_model
+
+    lagged = load_model("plate_hasegawa", "hasegawa2006_rig", {
+        "mode_x_index": (0, 1, 0, 1, 0), "mode_y_index": (0, 0, 1, 1, 2)}).linearize()
+    with pytest.raises(LawDesignError, match="got 10 position, 5 velocity, 5 current, 5 voltage"):
+        get_law("lqr").design(lagged, DT_1KHZ, LQRSettings(estimator="difference", r=1.0))
+    # the Kalman form takes it (the amplifier's voltage state gets no weight)
+    assert get_law("lqr").design(lagged, DT_1KHZ, LQRSettings(r=1.0)).n_states == lagged.n_states

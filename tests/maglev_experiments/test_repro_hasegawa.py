@@ -52,8 +52,8 @@ def test_recentre_moves_only_the_operating_point(lqr_03):
 
 
 def test_report_on_a_tiny_configuration(tmp_path):
-    s = run(tmp_path, trials=2, scheduler="serial", dk_iterations=1, duration_s=1.0, at_s=0.2, hold_s=0.2,
-            progress=False, record=False)
+    s = run(tmp_path, trials=2, effect_trials=2, scheduler="serial", dk_iterations=1, duration_s=1.0, at_s=0.2,
+            hold_s=0.2, progress=False, record=False)
     assert s["message"] == "ok"
     text = (tmp_path / "report.md").read_text()
     for number in ("1.4 s", "1.6 s", "4.7 s", "30 %", "100 %"):  # sec. 6.3
@@ -71,6 +71,19 @@ def test_report_on_a_tiny_configuration(tmp_path):
         assert f"| {name} |" in text
         assert (tmp_path / case["trials"]["csv"].split("/")[-1]).is_file()
     assert abs(s["impulse"]["peak_m"] - 1e-3) < 0.02e-3
+    # the effects table: every case on every row; its first row is the paper's plate, so the same trials
+    effects = s["effects"]
+    assert effects["trials"] == 2 and len(effects["rows"]) == 8 * len(s["cases"])
+    first = {r["case"]: r for r in effects["rows"][: len(s["cases"])]}
+    for name, case in s["cases"].items():
+        assert first[name]["success_rate"] == case["trials"]["success_rate"]
+        assert first[name]["settling_median_s"] == case["trials"]["settling_median_s"]
+    assert "Which of the rig's physics matter" in text and s["figures"]["effects"].endswith("effects.png")
+    assert s["lqr_gain"] and all(set(r["stable"]) == {"0.30 mm", "0.18 mm"} for r in s["lqr_gain"])
+    # each left-out mode alone: the cover ratio and the loops, on both plates
+    assert set(s["single_modes"]) == {"0.30 mm", "0.18 mm"}
+    assert all(len(rows) == 16 and set(rows[0]["stable"]) == set(s["cases"][n]["law"] for n in s["cases"])
+               for rows in s["single_modes"].values())
     for key in ("fig7", "fig8", "fig9", "fig10"):
         assert s["figures"][key].endswith(".png") and (tmp_path / s["figures"][key].split("/")[-1]).is_file()
     assert (tmp_path / "controllers" / "plate_mu.npz").is_file()

@@ -50,13 +50,15 @@ def test_a_mode_count_outside_the_set_is_refused(lqr_03) -> None:
         mode_study({"lqr": lqr_03}, counts=[22])
 
 
-def test_a_law_recentred_on_a_richer_plant_keeps_its_estimators_reference(lqr_03) -> None:
+def test_a_law_recentred_on_a_richer_plant_keeps_its_estimators_reference() -> None:
+    kalman = design(hc.plate(hc.DESIGN_THICKNESS_M), "lqr", 1000.0, {**hc.LQR_SETTINGS, "estimator": "kalman"})
     rig = load_model("plate_hasegawa", "hasegawa2006_rig")
-    moved = hc.recentre(lqr_03, rig)
-    assert lqr_03.x_ref is not None and moved.x_ref is not None
-    assert np.array_equal(moved.x_ref, lqr_03.x_ref)  # (15,): the design's coordinates, not the rig's (47,)
+    moved = hc.recentre(kalman, rig)
+    assert kalman.x_ref is not None and moved.x_ref is not None
+    assert np.array_equal(moved.x_ref, kalman.x_ref)  # (15,): the design's coordinates, not the rig's (57,)
     lin = rig.linearize()
     assert np.allclose(moved.u_ref, lin.u_eq) and np.allclose(moved.y_ref, lin.y_eq)
+    assert rig.n_states == 57 and kalman.x_ref.shape == (15,)
 
 
 def test_the_dk_peak_follows_the_unit_the_weights_act_in(tmp_path) -> None:
@@ -110,3 +112,24 @@ def test_the_mu_law_holds_the_modes_the_magnets_pull_out_and_loses_the_rig_to_sp
     assert sum(r.net_stiffness_s2 < 0 for r in mode_study({"mu": mu}, thickness_m=0.18e-3, counts=[6, 7, 8])) == 3
     assert rows[0].stable["mu"] and rows[1].stable["mu"]
     assert rows[2].mode == (2, 2) and not rows[2].stable["mu"] and rows[2].worst_pole_rad_s["mu"].real > 1.0
+
+
+def test_more_gain_lets_the_papers_lqr_hold_every_mode_of_the_rig() -> None:
+    """Q = I, R = I in the paper's form loses the 21-mode rig plate; with r = 1e-4 the same structure,
+    still designed on the 5-mode plate, holds it at both thicknesses (issue 13: what would hold the rig)."""
+    from maglev_experiments.repro.hasegawa2006.rig_modes import lqr_gain_study
+
+    rows = {row.r: row for row in lqr_gain_study(hc.LQR_SETTINGS, r_values=(1.0, 1e-4))}
+    assert not any(rows[1.0].stable.values()) and all(v > 0 for v in rows[1.0].worst_pole_rad_s.values())
+    assert all(rows[1e-4].stable.values()) and all(v < 0 for v in rows[1e-4].worst_pole_rad_s.values())
+
+
+def test_each_left_out_mode_alone_moves_the_unstable_poles_the_cover_assumes_fixed(lqr_03) -> None:
+    from maglev_experiments.repro.hasegawa2006.rig_modes import single_mode_study
+
+    rows = single_mode_study({"lqr": lqr_03})
+    assert len(rows) == 16 and rows[0].mode == (2, 0)
+    # every one moves the design plant's unstable poles, so eq. (14)'s small-gain cover certifies none
+    assert all(r.pole_shift_rad_s > 0 for r in rows)
+    assert all(len(r.rhp_poles_rad_s) == 5 for r in rows)
+    assert not rows[0].stable["lqr"] and all(r.stable["lqr"] for r in rows[1:])  # LQR loses (2,0) only

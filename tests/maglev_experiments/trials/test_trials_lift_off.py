@@ -104,3 +104,39 @@ def test_a_negative_supports_jitter_is_refused() -> None:
 def test_a_lift_off_spec_survives_json() -> None:
     spec = plate_lift_spec()
     assert TrialSpec.from_dict(spec.to_dict()) == spec
+
+
+def _coils_off(model):
+    """A law that commands nothing (zero current), whatever it measures."""
+    import numpy as np
+
+    from maglev_control.controller import LinearController
+
+    lin = model.linearize()
+    empty = np.zeros((0, 0))
+    return LinearController(
+        name="off", dt_s=1e-3, Ac=empty, By=np.zeros((0, 2)), Bu=np.zeros((0, 1)), Cc=np.zeros((1, 0)),
+        Dc=np.zeros((1, 2)), Ad=empty, Byd=np.zeros((0, 2)), Bud=np.zeros((0, 1)), Cd=np.zeros((1, 0)),
+        Dd=np.zeros((1, 2)), y_ref=lin.y_eq, u_ref=np.zeros(1), command_min=np.zeros(1),
+        command_max=lin.command_max)
+
+
+def test_a_drop_before_the_lift_off_ends_is_no_fault_after_it_one_is() -> None:
+    from maglev_experiments.simulation.trials.noisy_loop import run_noisy_loop
+    from maglev_plant.models import load_model
+    from maglev_plant.models.kernels import EVENT_DROP
+
+    ball = load_model("ball_inoue")
+    x0 = ball.displaced_state(ball.rest_state(), -0.2e-3)  # 0.2 mm above the catcher, coils off: it falls back
+    n = 400
+    zero = np.zeros(n)
+    noise = np.zeros((n + 1, 1))
+    strict = run_noisy_loop(ball, _coils_off(ball), x0, 1e-3, zero, zero, noise)
+    assert strict.event_code == EVENT_DROP
+    landed = strict.gap_m.shape[0] - 1  # the sample it reached the catcher
+    assert 5 < landed < n
+    lenient = run_noisy_loop(ball, _coils_off(ball), x0, 1e-3, zero, zero, noise, drop_free_until=landed)
+    assert lenient.event_code == 0 and lenient.gap_m.shape[0] == n + 1  # still lifting off: ran to the end
+    np.testing.assert_allclose(lenient.gap_m[-1], ball.params.drop_gap_m, atol=1e-9)  # lying on it
+    late = run_noisy_loop(ball, _coils_off(ball), x0, 1e-3, zero, zero, noise, drop_free_until=landed - 1)
+    assert late.event_code == EVENT_DROP and late.gap_m.shape[0] == landed + 1  # the lift-off was over

@@ -32,7 +32,7 @@ def test_json_round_trip_gives_an_equal_spec() -> None:
         ({"duration_s": 0.15}, "duration_s"),  # impulse at 0.1 s + jitter + pulse + hold 0.1 s > 0.15 s
         ({"hold_s": 0.001}, "hold_s"),
         ({"overrides": {"no_such_parameter": 1.0}}, "overrides.no_such_parameter"),
-        ({"overrides": {"mass_kg": [1.0]}}, "overrides.mass_kg"),
+        ({"overrides": {"mass_kg": [[1.0]]}}, "overrides.mass_kg"),  # numbers or a list of numbers, not lists
         ({"impulse": 0.5}, "impulse"),
     ],
 )

@@ -16,12 +16,19 @@ from maglev_control.controller import FloatArray
 from maglev_control.errors import LawDesignError
 from maglev_plant.linear import LinearModel
 
-Kind = Literal["position", "velocity", "current"]
+Kind = Literal["position", "velocity", "current", "voltage"]
 
 
 def state_kinds(plant: LinearModel) -> tuple[Kind, ...]:
     """Kind of every plant state, in state order."""
     return plant.state_kinds  # type: ignore[return-value]  # validated against KINDS by LinearModel
+
+
+def operating_point(plant: LinearModel) -> dict[str, FloatArray]:
+    """The keywords of a ``LinearController`` that come from the plant: ``y_ref``, ``u_ref`` (the
+    equilibrium's outputs and command) and ``command_min`` / ``command_max`` (its amplifier limits)."""
+    return {"y_ref": plant.y_eq, "u_ref": plant.u_eq, "command_min": plant.command_min,
+            "command_max": plant.command_max}
 
 
 def command_unit(plant: LinearModel) -> str:
@@ -41,12 +48,14 @@ def command_to_current_gain(plant: LinearModel) -> float:
     amplifier with a first-order lag, ``1/R`` for a voltage-driven coil. Laws use it to express a
     command weight per ampere of the current it drives, so one default suits both modes.
     """
-    e = indices(plant, "current")
-    if e.size == 0:
-        raise LawDesignError("the plant has no coil-current state (no state name ends in '_a')")
+    cur = indices(plant, "current")
+    if cur.size == 0:
+        raise LawDesignError("the plant has no coil-current state")
+    # an amplifier's output states sit between the command and the coil: frozen mechanics, not frozen lag
+    e = np.concatenate([cur, indices(plant, "voltage")])
     a_ee = plant.A[np.ix_(e, e)]
     try:
-        gain = -np.linalg.solve(a_ee, plant.B[e, :])
+        gain = -np.linalg.solve(a_ee, plant.B[e, :])[: cur.size]
     except np.linalg.LinAlgError:
         raise LawDesignError("the coil-current block of A is singular") from None
     diag = np.abs(np.diag(gain[:, : min(gain.shape)]))

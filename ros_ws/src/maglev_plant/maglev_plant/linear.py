@@ -35,8 +35,9 @@ def _vector(value: object, name: str, length: int) -> FloatArray:
     return arr
 
 
-#: The kinds a state or an output can be (:attr:`LinearModel.state_kinds`).
-KINDS = ("position", "velocity", "current")
+#: The kinds a state or an output can be (:attr:`LinearModel.state_kinds`); "voltage" is an
+#: amplifier's output (a lag between the command and the coil).
+KINDS = ("position", "velocity", "current", "voltage")
 
 
 @dataclass(frozen=True)

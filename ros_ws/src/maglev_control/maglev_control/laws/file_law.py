@@ -19,6 +19,7 @@ import numpy as np
 
 from maglev_control.controller import LinearController
 from maglev_control.errors import LawDesignError
+from maglev_control.plant_info import operating_point
 from maglev_control.registry import ControlLaw, register_law
 from maglev_control.settings import LawSettings, setting
 from maglev_plant.linear import LinearModel
@@ -94,7 +95,7 @@ class _FileLaw(ControlLaw):
             name=self.name, dt_s=dt_s,
             Ac=cf.a, By=spread(cf.b), Bu=np.zeros((n, n_u)), Cc=cf.c, Dc=spread(cf.d),
             Ad=ad, Byd=spread(bd), Bud=np.zeros((ad.shape[0], n_u)), Cd=cd, Dd=spread(dd),
-            y_ref=plant.y_eq, u_ref=plant.u_eq, command_min=plant.command_min, command_max=plant.command_max,
+            **operating_point(plant),
             state_kind="internal",
             metadata={"law": self.name, **settings.as_dict(), "kind": cf.kind, "order": n,
                       "input_names": list(cf.input_names), "design_operating_point": cf.operating_point,

@@ -33,8 +33,9 @@ def _linalg():  # scipy.linalg on first use: 0.2 s that a command needing no Ric
 
 def state_weights(plant: LinearModel, q_gap: float, q_velocity: float, q_current: float) -> FloatArray:
     """Diagonal state weight (n, n): ``q_gap`` on position-like, ``q_velocity`` on velocity,
-    ``q_current`` on current states (classified by state name)."""
-    by_kind = {"position": q_gap, "velocity": q_velocity, "current": q_current}
+    ``q_current`` on current states (the kinds the plant declares); an amplifier's output voltage
+    gets none (the command weight ``R`` already prices what drives it)."""
+    by_kind = {"position": q_gap, "velocity": q_velocity, "current": q_current, "voltage": 0.0}
     return np.diag([by_kind[k] for k in state_kinds(plant)])
 
 

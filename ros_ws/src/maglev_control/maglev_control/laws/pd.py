@@ -27,7 +27,7 @@ from maglev_control.controller import FloatArray, LinearController
 from maglev_control.errors import LawDesignError
 from maglev_control.laws import optimal
 from maglev_control.laws.pd_discrete import PD_DISCRETIZATIONS, realise
-from maglev_control.plant_info import channel_count, command_to_current_gain, indices
+from maglev_control.plant_info import channel_count, command_to_current_gain, indices, operating_point
 from maglev_control.registry import ControlLaw, register_law
 from maglev_control.settings import LawSettings, setting
 from maglev_plant.linear import LinearModel
@@ -163,10 +163,7 @@ class PDLaw(ControlLaw):
             Bud=np.zeros((2 * n, n)),
             Cd=np.kron(eye, f_c.reshape(1, 2)),  # type: ignore[arg-type]  # as Ad
             Dd=np.hstack([f_d * eye, -kc * eye]),
-            y_ref=plant.y_eq,
-            u_ref=plant.u_eq,
-            command_min=plant.command_min,
-            command_max=plant.command_max,
+            **operating_point(plant),
             state_kind="internal",
             metadata={
                 "law": self.name,

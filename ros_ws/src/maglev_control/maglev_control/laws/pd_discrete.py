@@ -101,3 +101,22 @@ def realise(coeffs: Coefficients) -> tuple[FloatArray, FloatArray, FloatArray, f
     Bd = np.array([b1 + p * b0, b2])
     Cd = np.array([1.0, 0.0])
     return Ad, Bd, Cd, b0
+
+
+def position_and_rate(tau_s: float, dt_s: float, method: str) -> tuple[FloatArray, FloatArray, FloatArray,
+                                                                         FloatArray]:
+    """One sampled filter giving both ``F(w)`` of ``kp = 1, kd = 0`` (the sampled position) and of
+    ``kp = 0, kd = 1`` (the sampled rate) of a signal ``e``: ``(Ad (2,2), Bd (2,), Cd (2,2), Dd (2,))``.
+
+    The two share the denominator ``1 - p w``, so one controllable-form state serves both:
+    ``v_k = e_k + p v_(k-1)``, ``out = b0 v_k + b1 v_(k-1) + b2 v_(k-2)``, state ``[v_(k-1), v_(k-2)]``
+    (in the signal's unit). Row 0 of ``Cd``/``Dd`` is the position, row 1 the rate (unit / s).
+    """
+    rows = [PD_DISCRETIZATIONS[method](kp, kd, tau_s, dt_s) for kp, kd in ((1.0, 0.0), (0.0, 1.0))]
+    p = rows[0][3]
+    assert rows[1][3] == p, "the filter pole does not depend on the gains"
+    Ad = np.array([[p, 0.0], [1.0, 0.0]])
+    Bd = np.array([1.0, 0.0])
+    Cd = np.array([[b0 * p + b1, b2] for b0, b1, b2, _ in rows])
+    Dd = np.array([b0 for b0, _, _, _ in rows])
+    return Ad, Bd, Cd, Dd

@@ -41,6 +41,8 @@ def _handle(args: argparse.Namespace) -> int:
     options: dict[str, Any] = {"flights": False} if args.no_flights else {}
     if args.trials is not None:
         options["trials"] = args.trials
+    if args.effect_trials is not None:
+        options["effect_trials"] = args.effect_trials
     if args.workers is not None:
         options["workers"] = args.workers
     if args.scheduler is not None:
@@ -64,6 +66,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                    help="hata1998: design and analysis only, without the plant-node flights (which take about 4 min)")
     p.add_argument("--trials", type=count(1, what="trials"), metavar="N",
                    help="hasegawa2006: randomised impulse trials per case (count; default 20)")
+    p.add_argument("--effect-trials", type=count(1, what="trials"), metavar="N",
+                   help="hasegawa2006: trials per case on each row of the effects table (count; default 4)")
     p.add_argument("--scheduler", type=scheduler_name, metavar="ADDRESS",
                    help="hasegawa2006: where the trials run: 'local' (process pool, default), 'serial', "
                    "or a Dask scheduler address such as tcp://host:8786")

@@ -49,7 +49,7 @@ def samples_runner(sense: Callable, actuate: Callable, step: Callable) -> Any:
 def _build_runner(sense: Callable, actuate: Callable, step: Callable) -> Any:
     @cached_njit
     def run_samples(plant_params, current_matrix, x0, ctrl_params, nc, p, m, xc0,
-                    dt_s, force_n, offset, noise_m, stop_on_fault, gaps_out, commands_out):
+                    dt_s, force_n, offset, noise_m, stop_on_fault, drop_free_until, gaps_out, commands_out):
         """The closed loop, one sample after the other: the one per-sample loop of every compiled run.
 
         Per sample ``k``, in the order the nodes follow (and :func:`maglev_experiments.simulation.runner.run_loop`):
@@ -76,6 +76,9 @@ def _build_runner(sense: Callable, actuate: Callable, step: Callable) -> Any:
             Added to the gaps the controller sees (zeros: none), m.
         stop_on_fault : bool
             End at the first CONTACT or DROP (its sample's gaps are still recorded) instead of going on.
+        drop_free_until : int
+            A DROP in a sample before this one is no fault: a lift-off, whose body may settle back onto
+            its supports before it rises (0: every DROP is one). A CONTACT always is.
         gaps_out : (N + 1, channels), commands_out : (N, m)
             Out: sensed gaps, commands.
 
@@ -114,7 +117,7 @@ def _build_runner(sense: Callable, actuate: Callable, step: Callable) -> Any:
                 off[j] = offset[k]
             applied, _ = actuate(command, off, plant_params)
             x, code = step(x, applied, force_n[k], dt_s, plant_params)
-            if code == EVENT_CONTACT or code == EVENT_DROP:
+            if code == EVENT_CONTACT or (code == EVENT_DROP and k >= drop_free_until):
                 faults += 1
                 if first_fault == RAN_TO_END:
                     first_fault = code
@@ -130,8 +133,10 @@ def _build_runner(sense: Callable, actuate: Callable, step: Callable) -> Any:
 
 def run_compiled(model: PlantModel, controller: LinearController, x0: np.ndarray, dt_s: float,
                  force_n: np.ndarray, actuator_offset: np.ndarray, noise_m: np.ndarray | None = None,
-                 *, stop_on_fault: bool = False) -> tuple[np.ndarray, np.ndarray, int, int, int]:
-    """:func:`run_samples` for ``model`` and ``controller`` (which starts at rest) from state ``x0``.
+                 *, stop_on_fault: bool = False,
+                 drop_free_until: int = 0) -> tuple[np.ndarray, np.ndarray, int, int, int]:
+    """:func:`run_samples` for ``model`` and ``controller`` (which starts at rest) from state ``x0``
+    (``stop_on_fault``, ``drop_free_until``: as there).
 
     Returns ``(gaps (n_done + 1, channels), commands (N, m), n_done, first_fault, faults)``.
     """
@@ -147,7 +152,7 @@ def run_compiled(model: PlantModel, controller: LinearController, x0: np.ndarray
         np.ascontiguousarray(model.current_matrix, dtype=float), np.ascontiguousarray(x0, dtype=float),
         data.params, data.n_states, data.n_outputs, data.n_inputs, np.zeros(data.n_states), float(dt_s),
         np.ascontiguousarray(force_n, dtype=float), np.ascontiguousarray(actuator_offset, dtype=float), noise,
-        stop_on_fault, gaps, commands,
+        stop_on_fault, int(drop_free_until), gaps, commands,
     )
     return gaps[: n_done + 1], commands, int(n_done), int(first_fault), int(faults)
 

@@ -4,7 +4,10 @@ The equations are in :mod:`maglev_plant.models.plate_kernels`, the modal basis i
 :mod:`maglev_plant.models.plate_modes`. Channel ``c`` (0..4: ``gap_c_m``, ``coil_current_c_a``,
 ``coil_voltage_c_v``) is the paper's pair No. ``c + 1``; magnets ``2c`` and ``2c + 1`` of the
 position lists belong to it, and sensor ``c`` sits between them. The state is
-``[xi_0..xi_(n-1) (m sqrt(kg)), their rates, the 5 pair currents (A)]`` (absolute values).
+``[xi_0..xi_(n-1) (m sqrt(kg)), their rates, the 5 pair currents (A)]`` (absolute values), then,
+if ``amplifier_bandwidth_hz`` > 0, the 5 amplifier output voltages (V) and, if ``sensor_filter_hz``
+> 0, the 5 filtered sensor readings (m): the paper's model (eq. 4) has an ideal voltage source and
+ideal sensors, so its shipped set has neither.
 
 At the shipped ``hasegawa2006`` set (h = 0.3 mm) the equilibrium at 5 mm needs 0.507 A on
 pairs 1-4 and 0.668 A on pair 5 (Table 1: 0.51 A, 0.67 A), the plate is flat (all 10 magnet
@@ -37,6 +40,8 @@ THICKNESS_RANGE_M = (0.1e-3, 0.5e-3)
 #: A static balance whose largest residual (modal accelerations, m sqrt(kg)/s^2, and sensor gaps, m) is
 #: below this has converged, whatever the root finder's own stopping message says.
 EQUILIBRIUM_RESIDUAL_TOL = 1e-12
+#: ``2 pi f max_substep_s`` allowed for an amplifier or sensor lag of ``f`` Hz (RK4's real-axis limit is 2.78)
+MAX_LAG_RATE_SUBSTEP = 2.0
 
 
 @dataclass(frozen=True)
@@ -78,6 +83,10 @@ class PlateParameters:
     command_min_v: float = quantity("V", "finite", doc="amplifier output voltage, lower limit")
     command_max_v: float = quantity("V", "finite", doc="amplifier output voltage, upper limit")
     max_substep_s: float = quantity("s", doc="longest RK4 substep inside a sample")
+    amplifier_bandwidth_hz: float = quantity("Hz", "nonnegative", doc="-3 dB bandwidth of each pair's voltage "
+                                             "amplifier, a first-order lag (0: ideal, no amplifier state)")
+    sensor_filter_hz: float = quantity("Hz", "nonnegative", doc="-3 dB bandwidth of each gap sensor's output "
+                                       "filter, first order (0: none, no filter state)")
 
     def __post_init__(self) -> None:
         validate_fields(self)
@@ -113,6 +122,13 @@ class PlateParameters:
             raise ParameterError("sensor_max_m", "must be > sensor_min_m")
         if not self.command_min_v < self.command_max_v:
             raise ParameterError("command_max_v", "must be > command_min_v")
+        for name in ("amplifier_bandwidth_hz", "sensor_filter_hz"):
+            # RK4 is stable for a real pole p while |p| dt <= 2.78; keep a margin on the fastest lag
+            rate_dt = 2 * np.pi * getattr(self, name) * self.max_substep_s
+            if rate_dt > MAX_LAG_RATE_SUBSTEP:
+                limit = MAX_LAG_RATE_SUBSTEP / (2 * np.pi * self.max_substep_s)
+                raise ParameterError(name, f"{getattr(self, name)} Hz is too fast for max_substep_s = "
+                                     f"{self.max_substep_s} s (at most {limit:.4g} Hz; or a shorter substep)")
 
     @property
     def index_pairs(self) -> tuple[tuple[int, int], ...]:
@@ -150,6 +166,7 @@ class PlateParameters:
             self.contact_gap_m, self.drop_gap_m, self.sensor_min_m, self.sensor_max_m,
             self.adc_bits, self.adc_span_m, self.command_min_v, self.command_max_v, self.dac_bits,
             self.dac_span_v, self.max_substep_s, modes.n_modes, self.leakage_inductance_h,
+            2 * np.pi * self.amplifier_bandwidth_hz, 2 * np.pi * self.sensor_filter_hz,
         ]
         arrays = [
             np.repeat(np.arange(pk.N_PAIRS), 2), np.asarray(self.resistance_ohm),
@@ -181,7 +198,7 @@ def _shared_modes(index_pairs: tuple[tuple[int, int], ...], length_x_m: float, l
 
 @dataclass(frozen=True)
 class PlateEquilibrium:
-    """Static balance at sensor gap ``gap_m``: ``x`` (2n+5,), ``command_v`` (5,) = R I."""
+    """Static balance at sensor gap ``gap_m``: ``x`` (the state, lags at rest), ``command_v`` (5,) = R I."""
 
     success: bool
     message: str
@@ -211,23 +228,39 @@ class PlateHasegawa(PlantModel):
         self.n_modes = self.modes.n_modes
         self.sensor_shapes = self.modes.values(params.sensor_x_m, params.sensor_y_m)  # (5, n)
         self.magnet_shapes = self.modes.values(params.magnet_x_m, params.magnet_y_m)  # (10, n)
+        self.amplifier_start, self.filter_start, _ = (int(v) for v in pk.extra_blocks(self._flat))
 
     @property
     def state_names(self) -> tuple[str, ...]:
         labels = [f"{m}{n}" for m, n in self.params.index_pairs]
+        pairs = range(pk.N_PAIRS)
         return (tuple(f"modal_{lab}_m_sqrt_kg" for lab in labels)
                 + tuple(f"modal_rate_{lab}_m_sqrt_kg_s" for lab in labels)
-                + tuple(f"coil_current_{c}_a" for c in range(pk.N_PAIRS)))
+                + tuple(f"coil_current_{c}_a" for c in pairs)
+                + (tuple(f"amplifier_voltage_{c}_v" for c in pairs) if self.amplifier_start >= 0 else ())
+                + (tuple(f"sensor_reading_{c}_m" for c in pairs) if self.filter_start >= 0 else ()))
 
     @property
     def state_kinds(self) -> tuple[str, ...]:
-        return ("position",) * self.n_modes + ("velocity",) * self.n_modes + ("current",) * pk.N_PAIRS
+        # a filtered sensor reading is a gap (m): "position", so a rest state keeps it at the resting gap
+        return (("position",) * self.n_modes + ("velocity",) * self.n_modes + ("current",) * pk.N_PAIRS
+                + (("voltage",) * pk.N_PAIRS if self.amplifier_start >= 0 else ())
+                + (("position",) * pk.N_PAIRS if self.filter_start >= 0 else ()))
 
     @property
     def current_matrix(self) -> FloatArray:
         out = np.zeros((pk.N_PAIRS, self.n_states))
-        out[:, 2 * self.n_modes:] = np.eye(pk.N_PAIRS)
+        out[:, 2 * self.n_modes:2 * self.n_modes + pk.N_PAIRS] = np.eye(pk.N_PAIRS)
         return out
+
+    def _with_lag_states(self, x: FloatArray, volts: FloatArray) -> FloatArray:
+        """``x`` with the amplifier voltages set to ``volts`` (5,) and the filtered readings to the
+        true sensor gaps: the lags at rest (no-op without them)."""
+        if self.amplifier_start >= 0:
+            x[self.amplifier_start:self.amplifier_start + pk.N_PAIRS] = volts
+        if self.filter_start >= 0:
+            x[self.filter_start:self.filter_start + pk.N_PAIRS] = self.sensor_shapes @ x[: self.n_modes]
+        return x
 
     def kernels(self) -> ModelKernels:
         return ModelKernels(self._flat.copy(), pk.rhs, pk.jac, pk.step, pk.sense, kn.actuate)
@@ -249,6 +282,8 @@ class PlateHasegawa(PlantModel):
         if not np.all(np.isfinite(offset)):
             raise ModelArgumentError("gap_offset_m", f"must be finite, not {gap_offset_m!r}")
         out[: self.n_modes] += np.linalg.lstsq(self.sensor_shapes, offset, rcond=None)[0]
+        if self.filter_start >= 0:  # the filtered readings move with the gaps (the filter at rest)
+            out[self.filter_start:self.filter_start + pk.N_PAIRS] += offset
         return out
 
     def magnet_gaps_m(self, x: ArrayLike) -> FloatArray:
@@ -273,8 +308,10 @@ class PlateHasegawa(PlantModel):
         volts = np.zeros(pk.N_PAIRS)
         target = np.full(pk.N_PAIRS, gap)
 
+        lags = np.zeros(self.n_states - 2 * n - pk.N_PAIRS)
+
         def state(z: FloatArray) -> FloatArray:
-            return np.concatenate([z[:n], np.zeros(n), z[n:]])
+            return np.concatenate([z[:n], np.zeros(n), z[n:], lags])
 
         def residual(z: FloatArray) -> FloatArray:
             dx = pk.rhs(0.0, state(z), volts, 0.0, self._flat)
@@ -282,7 +319,7 @@ class PlateHasegawa(PlantModel):
 
         def jacobian(z: FloatArray) -> FloatArray:
             a = pk.jac(0.0, state(z), volts, 0.0, self._flat)[0]
-            top = np.hstack([a[n:2 * n, :n], a[n:2 * n, 2 * n:]])
+            top = np.hstack([a[n:2 * n, :n], a[n:2 * n, 2 * n:2 * n + pk.N_PAIRS]])
             return np.vstack([top, np.hstack([self.sensor_shapes, np.zeros((pk.N_PAIRS, pk.N_PAIRS))])])
 
         from scipy.optimize import root  # here: 0.8 s of imports that only a plate's equilibrium needs
@@ -293,9 +330,9 @@ class PlateHasegawa(PlantModel):
             # Many modes (a rig set): Powell's dogleg can stall where the bending under the magnets is
             # strong; Levenberg-Marquardt from the same start finds the balance.
             sol = root(residual, start, jac=jacobian, method="lm", options={"xtol": 1e-15, "ftol": 1e-15})
-        x_eq = state(sol.x)
-        res = float(np.max(np.abs(residual(sol.x))))
         command = np.asarray(self.params.resistance_ohm) * sol.x[n:]
+        x_eq = self._with_lag_states(state(sol.x), command)
+        res = float(np.max(np.abs(residual(sol.x))))
         # (with many modes hybr can stop on "xtol too small" at a residual of 1e-15: converged all the same)
         ok = (bool(sol.success) or res <= EQUILIBRIUM_RESIDUAL_TOL) and bool(np.all(sol.x[n:] > 0.0))
         return PlateEquilibrium(ok, str(sol.message), x_eq, command, res)
@@ -329,9 +366,13 @@ class PlateHasegawa(PlantModel):
         )
 
     def linearize(self, gap_m: float | None = None) -> LinearModel:
-        """Jacobian at the equilibrium; outputs: the 5 sensor gaps (m), then the 5 currents (A)."""
+        """Jacobian at the equilibrium; outputs: the 5 sensor gaps (m; the filtered readings with a
+        sensor filter), then the 5 currents (A)."""
         c = np.zeros((2 * pk.N_PAIRS, self.n_states))
-        c[: pk.N_PAIRS, : self.n_modes] = self.sensor_shapes
+        if self.filter_start >= 0:
+            c[: pk.N_PAIRS, self.filter_start:self.filter_start + pk.N_PAIRS] = np.eye(pk.N_PAIRS)
+        else:
+            c[: pk.N_PAIRS, : self.n_modes] = self.sensor_shapes
         c[pk.N_PAIRS:] = self.current_matrix
         return self._linear(gap_m, c, self.output_names, self.output_kinds)
 
@@ -342,6 +383,10 @@ class PlateHasegawa(PlantModel):
         if self.n_modes != pk.N_PAIRS or abs(np.linalg.det(self.sensor_shapes)) < 1e-12:
             message = "the modal design model needs 5 modes observable by the 5 sensors"
             raise ModelArgumentError("mode_x_index", message)
+        if self.n_states != 2 * self.n_modes + pk.N_PAIRS:
+            field = "amplifier_bandwidth_hz" if self.amplifier_start >= 0 else "sensor_filter_hz"
+            raise ModelArgumentError(field, "the modal design model has an ideal amplifier and ideal sensors "
+                                     "(eqs. 4, 8): amplifier_bandwidth_hz and sensor_filter_hz must be 0")
         c = np.eye(self.n_modes, self.n_states)
         return self._linear(gap_m, c, self.state_names[: self.n_modes], self.state_kinds[: self.n_modes])
 

@@ -1,15 +1,20 @@
 """Numba kernels of ``plate_hasegawa`` (Hasegawa et al. 2006): a thin plate in modal
 coordinates below 5 series-connected magnet pairs, voltage-driven.
 
-State ``x = [xi (n), eta = dxi/dt (n), i (5)]``: ``xi`` are ABSOLUTE modal coordinates of the
-gap field (m sqrt(kg)), so the gap at a point is ``g(x, y) = sum_M phi_M(x, y) xi_M`` (the heave
-mode carries the 5 mm), ``i`` the pair currents (A). With ``Phi_m`` (10, n) the mode shapes at
+State ``x = [xi (n), eta = dxi/dt (n), i (5), (v_a (5)), (y_f (5))]``: ``xi`` are ABSOLUTE modal
+coordinates of the gap field (m sqrt(kg)), so the gap at a point is ``g(x, y) = sum_M phi_M(x, y) xi_M``
+(the heave mode carries the 5 mm), ``i`` the pair currents (A). Two optional blocks follow, each present
+only when its rate is positive: ``v_a`` the pair amplifiers' output voltages (V), a first-order lag
+``dv_a/dt = w_a (command - v_a)`` (``P_AMPLIFIER_RATE`` = w_a, rad/s), and ``y_f`` the gap sensors'
+filtered readings (m), ``dy_f/dt = w_f (Phi_s xi - y_f)`` (``P_SENSOR_FILTER_RATE`` = w_f, rad/s), which
+is what :func:`sense` reports. With ``Phi_m`` (10, n) the mode shapes at
 the magnets, ``Phi_f`` (n,) at the plate centre and magnet ``k`` on pair ``p(k)``::
 
     g_k  = Phi_m[k] . xi                          local gap of magnet k (m)
     F_k  = (Leff / 2) (i_p(k) / g_k)^2            co-energy of L(Z) = Leff / Z + Lleak  (eq. 5)
     deta = Q g - C_d eta - K xi - Phi_m^T F + Phi_f f          (eq. 1 projected, eq. 6)
-    v_p  = R_p i_p + d/dt[(L(g_a) + L(g_b)) i_p]               (pair circuit, eq. 4 linearised)
+    v_p  = R_p i_p + d/dt[(L(g_a) + L(g_b)) i_p]               (pair circuit, eq. 4 linearised;
+                                                               v_p = v_a,p with an amplifier lag)
          = R_p i_p + (L(g_a) + L(g_b)) di_p/dt + i_p (L'(g_a) dg_a/dt + L'(g_b) dg_b/dt)
 
 ``f`` (``force_n``, N) is a point force at the plate centre, positive downward (it opens the
@@ -35,15 +40,17 @@ from numba import njit
 from maglev_plant.models import kernels as kn
 
 __all__ = [
-    "N_MAGNETS", "N_PAIRS", "flat_layout", "jac", "magnet_gaps", "plate_status", "project", "rhs",
-    "rhs_into", "sense", "step",
+    "N_MAGNETS", "N_PAIRS", "extra_blocks", "flat_layout", "jac", "magnet_gaps", "plate_status", "project",
+    "rhs", "rhs_into", "sense", "step",
 ]
 
 N_PAIRS = 5
 N_MAGNETS = 10
 P_N_MODES = kn.N_COMMON  # number of modal coordinates n
 P_LEAKAGE = kn.N_COMMON + 1  # H, leakage inductance per magnet
-P_ARRAYS = kn.N_COMMON + 2  # start of the arrays, see flat_layout
+P_AMPLIFIER_RATE = kn.N_COMMON + 2  # rad/s, pair amplifiers' first-order bandwidth (0: ideal, no state)
+P_SENSOR_FILTER_RATE = kn.N_COMMON + 3  # rad/s, gap sensors' first-order filter (0: none, no state)
+P_ARRAYS = kn.N_COMMON + 4  # start of the arrays, see flat_layout
 STOP_TOLERANCE_M = 1e-12
 """A magnet gap within this of a stop counts as at the stop (after the projection)."""
 _PROJECTION_SWEEPS = 50
@@ -79,6 +86,22 @@ def _views(params: np.ndarray):  # -> (n, pair, res, phi_m, phi_s, phi_f, grav, 
         params[s[6]:s[7]].reshape((n, n)),
         params[s[7]:s[8]].reshape((n, n)),
     )
+
+
+@njit(cache=True)
+def extra_blocks(params: np.ndarray) -> tuple[int, int, int]:
+    """``(amplifier_start, filter_start, n_states)``: where the amplifier voltages and the filtered
+    sensor readings start in the state (-1: block absent) and the state's length."""
+    end = 2 * int(params[P_N_MODES]) + N_PAIRS
+    amp = -1
+    if params[P_AMPLIFIER_RATE] > 0.0:
+        amp = end
+        end += N_PAIRS
+    filt = -1
+    if params[P_SENSOR_FILTER_RATE] > 0.0:
+        filt = end
+        end += N_PAIRS
+    return amp, filt, end
 
 
 @njit(cache=True)
@@ -124,8 +147,10 @@ def _magnet_gap_rate(k: int, x: np.ndarray, phi_m: np.ndarray, n: int) -> tuple[
 
 @njit(cache=True)
 def rhs_into(out: np.ndarray, x: np.ndarray, command: np.ndarray, force_n: float, params: np.ndarray) -> None:
-    """Write ``dx/dt`` (2n + 5,) into ``out``; ``command`` (5,) pair voltages (V)."""
-    n, pair, res, phi_m, _, phi_f, grav, stiff, damp = _views(params)
+    """Write ``dx/dt`` (see :func:`extra_blocks` for its length) into ``out``; ``command`` (5,) the
+    voltages asked of the pair amplifiers (V)."""
+    n, pair, res, phi_m, phi_s, phi_f, grav, stiff, damp = _views(params)
+    amp, filt, _ = extra_blocks(params)
     for j in range(n):
         out[j] = x[n + j]
         acc = grav[j] + phi_f[j] * force_n
@@ -145,12 +170,21 @@ def rhs_into(out: np.ndarray, x: np.ndarray, command: np.ndarray, force_n: float
         emf[p] += dind * rate
     for p in range(N_PAIRS):
         cur = x[2 * n + p]
-        out[2 * n + p] = (command[p] - res[p] * cur - cur * emf[p]) / ind_sum[p]
+        volts = command[p] if amp < 0 else x[amp + p]
+        out[2 * n + p] = (volts - res[p] * cur - cur * emf[p]) / ind_sum[p]
+        if amp >= 0:
+            out[amp + p] = params[P_AMPLIFIER_RATE] * (command[p] - x[amp + p])
+    if filt >= 0:
+        for c in range(N_PAIRS):
+            gap = 0.0
+            for q in range(n):
+                gap += phi_s[c, q] * x[q]
+            out[filt + c] = params[P_SENSOR_FILTER_RATE] * (gap - x[filt + c])
 
 
 @njit(cache=True)
 def rhs(t: float, x: np.ndarray, command: np.ndarray, force_n: float, params: np.ndarray) -> np.ndarray:
-    """``dx/dt`` (2n + 5,); ``t`` (s) is unused (autonomous model)."""
+    """``dx/dt`` (the state's length); ``t`` (s) is unused (autonomous model)."""
     out = np.empty(x.size)
     rhs_into(out, x, command, force_n, params)
     return out
@@ -160,8 +194,9 @@ def rhs(t: float, x: np.ndarray, command: np.ndarray, force_n: float, params: np
 def jac(
     t: float, x: np.ndarray, command: np.ndarray, force_n: float, params: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Analytic ``(A (2n+5, 2n+5), B (2n+5, 5), E (2n+5, 1))`` of :func:`rhs`."""
-    n, pair, res, phi_m, _, phi_f, _, stiff, damp = _views(params)
+    """Analytic ``(A (N, N), B (N, 5), E (N, 1))`` of :func:`rhs` (N the state's length)."""
+    n, pair, res, phi_m, phi_s, phi_f, _, stiff, damp = _views(params)
+    amp, filt, _ = extra_blocks(params)
     size = x.size
     a = np.zeros((size, size))
     b = np.zeros((size, N_PAIRS))
@@ -194,13 +229,24 @@ def jac(
     for p in range(N_PAIRS):
         row = 2 * n + p
         cur = x[row]
-        numer = command[p] - res[p] * cur - cur * emf[p]
+        volts = command[p] if amp < 0 else x[amp + p]
+        numer = volts - res[p] * cur - cur * emf[p]
         lp = ind_sum[p]
         for q in range(n):
             a[row, q] = -cur * d_emf_dxi[p, q] / lp - numer * d_ind_dxi[p, q] / (lp * lp)
             a[row, n + q] = -cur * d_emf_deta[p, q] / lp
         a[row, row] = (-res[p] - emf[p]) / lp
-        b[row, p] = 1.0 / lp
+        if amp < 0:
+            b[row, p] = 1.0 / lp
+        else:
+            a[row, amp + p] = 1.0 / lp
+            a[amp + p, amp + p] = -params[P_AMPLIFIER_RATE]
+            b[amp + p, p] = params[P_AMPLIFIER_RATE]
+    if filt >= 0:
+        for c in range(N_PAIRS):
+            for q in range(n):
+                a[filt + c, q] = params[P_SENSOR_FILTER_RATE] * phi_s[c, q]
+            a[filt + c, filt + c] = -params[P_SENSOR_FILTER_RATE]
     return a, b, e
 
 
@@ -252,9 +298,11 @@ def project(x: np.ndarray, params: np.ndarray) -> None:
 @njit(cache=True)
 def sense(x: np.ndarray, params: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The 5 gap sensors at the pair midpoints + ADC: ``(gaps_measured_m (5,), in_range (5,))``,
-    each clipped to ``[sensor_min, sensor_max]`` and quantised as ``kernels.sense`` does."""
+    each clipped to ``[sensor_min, sensor_max]`` and quantised as ``kernels.sense`` does; with a
+    sensor filter, the filtered readings ``y_f`` are what the ADC converts."""
     n, _, _, _, phi_s, _, _, _, _ = _views(params)
-    true = _modal_sum(phi_s, x, n)
+    _, filt, _ = extra_blocks(params)
+    true = _modal_sum(phi_s, x, n) if filt < 0 else x[filt:filt + N_PAIRS].copy()
     lo = params[kn.P_SENSOR_MIN]
     hi = params[kn.P_SENSOR_MAX]
     measured = np.empty(N_PAIRS)
@@ -273,7 +321,7 @@ _integrate = kn.make_step(rhs_into, project)
 def step(
     x: np.ndarray, applied: np.ndarray, force_n: float, dt_s: float, params: np.ndarray
 ) -> tuple[np.ndarray, int]:
-    """One sample of ``dt_s`` with the 5 pair voltages held: ``(x_next (2n+5,), event_code)``.
+    """One sample of ``dt_s`` with the 5 pair voltages held: ``(x_next, event_code)``.
 
     The RK4 substeps and projections are ``kernels.make_step``'s; the event compares the
     per-magnet :func:`plate_status` at the start and end of the sample (make_step's own

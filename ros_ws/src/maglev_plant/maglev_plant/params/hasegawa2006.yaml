@@ -30,7 +30,9 @@ notes: >
   (the thin end of the design's uncertainty range), at 45 and 40 mm none from 0.15 to 0.3 mm. The paper
   levitated both plates, so its pairs were that close or closer: 40 mm, with a 5 mm margin on the widest
   such pitch (maglev_experiments.repro.hasegawa2006.holding).
-  The paper's model has no eddy-current drag (eddy_damping_n_s_m = 0; the rig plant hasegawa2006_rig has it).
+  The paper's model has no eddy-current drag (eddy_damping_n_s_m = 0), an ideal voltage source for each
+  pair (eq. 4: amplifier_bandwidth_hz = 0) and ideal gap sensors (eq. 8: sensor_filter_hz = 0); the rig
+  plant hasegawa2006_rig has all three.
   Assumed (not in the paper): the external force acts at the plate centre; contact at a magnet gap of
   0.5 mm (the force law is singular at 0); a catcher at 12 mm; eddy-current sensors 0..10 mm on a
   16-bit ADC of 20 mm span (0.305 um per count); a +-30 V amplifier (the equilibrium needs 10.4 and
@@ -74,3 +76,5 @@ parameters:
   command_min_v: -30.0
   command_max_v: 30.0
   max_substep_s: 1.0e-4
+  amplifier_bandwidth_hz: 0.0
+  sensor_filter_hz: 0.0

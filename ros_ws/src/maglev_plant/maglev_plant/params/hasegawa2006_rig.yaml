@@ -15,15 +15,23 @@ notes: >
   exceeds the bending stiffness), five added modes on the 0.18 mm plate
   (maglev_experiments.repro.hasegawa2006.rig_modes); the sensors see them (the plant has no
   right-half-plane zero: repro.hasegawa2006.holding), and the 5-mode mu law holds the first 10 modes
-  on both plates, the LQR not (0.3 mm) or up to 8 (0.18 mm). Not yet the default of the plant node and
-  the trials: every 5-mode law loses the loop once (2,2) is in (11.1 Hz at 0.3 mm, 6.65 Hz at 0.18 mm),
-  spill-over into modes above the design's band.
+  on both plates. Not the default of the plant node and the trials: the report's laws (the printed
+  weights, Q = I, R = I) lose the loop once (2,2) is in (11.1 Hz at 0.3 mm, 6.65 Hz at 0.18 mm); a
+  left-out mode moves the design plant's unstable poles, so eq. (14)'s cover cannot certify it; the
+  paper-form LQR with r = 1e-4 does hold it (maglev repro hasegawa2006: single_modes, lqr_gain, effects).
   eddy_damping_n_s_m: eddy currents in the plate under each magnet when its gap changes, estimated for
   a sheet of conductivity sigma = 6e6 S/m (galvanised low-carbon steel), thickness h = 0.3 mm, under a
   pole of radius R = 15 mm (not in the paper: a 30 mm pole) at the 5 mm gap carrying F = 0.93 N per
   magnet: c = sigma h R^2 mu0 F / (8 g^2) = 2.4e-3 N s/m (ring currents of a uniform flux change over
   the pole face). On the modal rates that is c Phi_m^T Phi_m: 0.022 1/s on the heave (10 c / m), 0.012 1/s on
   (2,0), against the 0.30 1/s of (2,0)'s Kelvin-Voigt damping: small, and kept as the estimate it is.
+  amplifier_bandwidth_hz: 1 kHz, not in the paper (its DSP drives a "current-supply amplifier" with a
+  voltage, eq. 4 treats that voltage as applied to the coils at once). A linear power stage driving the
+  0.45 H pair has a voltage bandwidth of some kHz; 1 kHz, the DSP's own sample rate, is the slow end of
+  that class, so the table of effects in maglev repro hasegawa2006 shows the most it could matter.
+  sensor_filter_hz: 1 kHz, not in the paper: the -3 dB response of an eddy-current displacement sensor
+  with its output filter (the class spans about 1 to 20 kHz), again the slow end. Both are first-order
+  lags; at the loops' 5-15 Hz they cost under 1 degree of phase each.
 parameters:
   gravity_m_s2: 9.81
   density_kg_m3: 7500.0
@@ -61,3 +69,5 @@ parameters:
   command_min_v: -30.0
   command_max_v: 30.0
   max_substep_s: 1.0e-4
+  amplifier_bandwidth_hz: 1000.0
+  sensor_filter_hz: 1000.0

@@ -9,7 +9,7 @@ the 0.3 mm design's (``"design"``: fixed bias voltages, too strong for the 40 % 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Literal
 
 import numpy as np
@@ -26,8 +26,10 @@ __all__ = [
 
 DESIGN_THICKNESS_M = 0.3e-3  # sec. 6.1: the design plate
 TEST_THICKNESS_M = 0.18e-3  # sec. 6.1: the test plate, same controllers
-#: sec. 6.2 eq. (18): Q_opt = I, R_opt = I on the state [xi, xi', i] and the 5 pair voltages
-LQR_SETTINGS: dict[str, object] = {"q_gap": 1.0, "q_velocity": 1.0, "q_current": 1.0, "r": 1.0}
+#: sec. 6.2 eq. (18): Q_opt = I, R_opt = I on the state [xi, xi', i] and the 5 pair voltages; eq. (19): the
+#: state fed back is read from the measurements (xi = Phi_s^-1 gaps, eq. 8; its rate differenced; the currents)
+LQR_SETTINGS: dict[str, object] = {"q_gap": 1.0, "q_velocity": 1.0, "q_current": 1.0, "r": 1.0,
+                                   "estimator": "difference"}
 Bias = Literal["levitated", "design"]
 
 
@@ -57,7 +59,8 @@ def centre_gap_m(model: PlantModel, states: np.ndarray) -> np.ndarray:
 @dataclass(frozen=True)
 class Transient:
     """One deterministic impulse response: ``time_s`` (N+1,), ``centre_gap_m`` (N+1,), ``gap_m`` (N+1, 5)
-    (true sensor gaps), the events, and the settling into ``5 mm +- band_m`` of every gap (None: never)."""
+    (true sensor gaps), the events, and the settling into ``5 mm +- band_m`` of every gap (None: never).
+    ``lift_off_samples``: samples of a lift-off (before the impulse), in which a DROP is no fault."""
 
     time_s: np.ndarray
     centre_gap_m: np.ndarray
@@ -66,10 +69,11 @@ class Transient:
     settling_time_s: float | None
     peak_centre_m: float
     final_gap_m: np.ndarray
+    lift_off_samples: int = 0
 
     @property
     def faulted(self) -> bool:
-        return any(kind in ("CONTACT", "DROP") for _, kind in self.events)
+        return any(kind == "CONTACT" or (kind == "DROP" and k >= self.lift_off_samples) for k, kind in self.events)
 
 
 def _impulse(impulse_v_s: float, pulse_s: float, at_s: float, duration_s: float) -> ImpulseProtocol:
@@ -84,7 +88,8 @@ def transient(model: PlantModel, controller: LinearController, *, impulse_v_s: f
     which starts levitated (``start="setpoint"``) or lifts the plate off its supports first (``"rest"``).
 
     Settling: the first sample after ``at_s`` from which every true sensor gap stays inside
-    ``setpoint_m +- band_m`` to the end, if that lasts at least ``hold_s``; a contact or drop never settles.
+    ``setpoint_m +- band_m`` to the end, if that lasts at least ``hold_s``; a contact, or a drop after
+    the lift-off, never settles (as in the trials).
     """
     run: LoopRun = run_loop(model, controller, rate_hz=rate_hz, duration_s=duration_s,
                             protocol=_impulse(impulse_v_s, pulse_s, at_s, duration_s), start=start)
@@ -94,10 +99,11 @@ def transient(model: PlantModel, controller: LinearController, *, impulse_v_s: f
     dev = np.abs(gaps - setpoint_m).max(axis=1)
     outside = np.flatnonzero(after & (dev > band_m))
     first = int(np.argmax(after)) if outside.size == 0 else int(outside[-1]) + 1
-    settled = not run.faulted and first < run.time_s.size and run.time_s[-1] - run.time_s[first] >= hold_s
-    settle = float(run.time_s[first] - at_s) if settled else None
-    peak = float(np.abs(centre[after] - setpoint_m).max())
-    return Transient(run.time_s, centre, gaps, run.events, settle, peak, gaps[-1].copy())
+    lift_off = int(np.argmax(after)) if start == "rest" else 0
+    out = Transient(run.time_s, centre, gaps, run.events, None, float(np.abs(centre[after] - setpoint_m).max()),
+                    gaps[-1].copy(), lift_off)
+    settled = not out.faulted and first < run.time_s.size and run.time_s[-1] - run.time_s[first] >= hold_s
+    return replace(out, settling_time_s=float(run.time_s[first] - at_s) if settled else None)
 
 
 @dataclass(frozen=True)

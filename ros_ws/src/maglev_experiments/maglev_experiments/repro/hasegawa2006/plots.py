@@ -1,5 +1,5 @@
 """Figures of the Hasegawa (2006) reproduction: weights (Figs. 7, 8), impulse transients (Figs. 9, 10)
-and the pair-pitch study."""
+the pair-pitch study and the effects table."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import numpy as np
 
 from maglev_experiments.repro.hasegawa2006.cases import Transient
 
-__all__ = ["plot_pair_pitch", "plot_transients", "plot_weights"]
+__all__ = ["plot_effects", "plot_pair_pitch", "plot_transients", "plot_weights"]
 
 
 def _plt():  # -> matplotlib.pyplot
@@ -88,6 +88,39 @@ def plot_pair_pitch(path: Path, rows: Sequence[Mapping[str, float]], shipped_pit
     ax.set_title("Rig plate (21 modes): RHP zero-pole bound vs pair pitch")
     ax.grid(True, which="both", lw=0.3)
     ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_effects(path: Path, effects: Mapping[str, Sequence[Mapping[str, object]]]) -> Path:
+    """The effects table as two bar panels, one group of bars per effect and one bar per case: the
+    trials' success rate (left) and median settling time after the impulse (right, s; no bar: none settled).
+    ``effects``: the report's ``effects`` entry (its ``rows``)."""
+    plt = _plt()
+    rows = effects["rows"]
+    names = list(dict.fromkeys(str(r["effect"]) for r in rows))
+    cases = list(dict.fromkeys(str(r["case"]) for r in rows))
+    value = {(str(r["effect"]), str(r["case"])): r for r in rows}
+    fig, axes = plt.subplots(1, 2, figsize=(12, 0.55 * len(names) + 2.2), sharey=True)
+    height = 0.8 / len(cases)
+    y = np.arange(len(names))
+    for k, case in enumerate(cases):
+        offset = y - 0.4 + (k + 0.5) * height
+        rate = [float(value[(n, case)]["success_rate"]) for n in names]  # type: ignore[arg-type]
+        settle = [value[(n, case)]["settling_median_s"] for n in names]
+        axes[0].barh(offset, rate, height, label=case)
+        axes[1].barh(offset, [np.nan if t is None else float(t) for t in settle], height)  # type: ignore[arg-type]
+    axes[0].set_yticks(y, names)
+    axes[0].invert_yaxis()
+    axes[0].set_xlabel("success rate (steady at 5 mm)")
+    axes[0].set_xlim(0, 1.05)
+    axes[1].set_xlabel("median settling after the impulse (s)")
+    for ax in axes:
+        ax.grid(True, axis="x", lw=0.3)
+    axes[0].legend(fontsize=7, loc="lower right")
+    fig.suptitle(f"Each effect the paper's model leaves out, alone, then the rig ({effects['trials']} trials a case)")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -114,10 +114,11 @@ def sensor_inverse(thickness_m: float = DESIGN_THICKNESS_M) -> np.ndarray:
     return np.linalg.inv(_model(thickness_m).sensor_shapes[:, :N_PAIRS])
 
 
-def current_loop_plant(thickness_m: float, options: PlateMuOptions) -> ct.StateSpace:
+def current_loop_plant(thickness_m: float, options: PlateMuOptions, lin: Any = None) -> ct.StateSpace:
     """``P``: ``v_mu`` (V) -> scaled modal estimate ``output_scale Phi_s(0.3)^-1 gaps`` with the
-    current loop ``v = v_mu - k_i i`` closed, for a plate of ``thickness_m``."""
-    g, _ = full_plant(thickness_m)
+    current loop ``v = v_mu - k_i i`` closed, for a plate of ``thickness_m`` (or the linearisation
+    ``lin`` of any plate model: a rig with more modes, read through the design's sensor inverse)."""
+    g = full_plant(thickness_m)[0] if lin is None else ct.ss(lin.A, lin.B, lin.C, lin.D)
     ki = options.current_gain_v_per_a
     a = g.A - ki * g.B @ g.C[N_PAIRS:]
     out = options.output_scale * sensor_inverse(options.thickness_m) @ g.C[:N_PAIRS]
@@ -172,16 +173,30 @@ class CoverCheck:
 def uncertainty_check(options: PlateMuOptions | None = None) -> list[CoverCheck]:
     """Eq. (14) for every thickness of ``sweep_thickness_m`` after the first, on ``freq_rad_s``."""
     opts = options or PlateMuOptions()
-    w = opts.freq_rad_s
-    p0 = freqresp(current_loop_plant(opts.thickness_m, opts), w)
-    wa = np.stack([freqresp(ct.ss(t), w)[:, 0, 0] for t in wza()], axis=1)  # (F, 5)
-    out = []
-    for h in opts.sweep_thickness_m[1:]:
-        dp = (freqresp(current_loop_plant(h, opts), w) - p0) / opts.output_scale
-        scaled = dp / wa[:, None, :]
-        sig = np.linalg.svd(scaled, compute_uv=False)[:, 0]
-        out.append(CoverCheck(h, float(np.abs(scaled).max()), float(sig.max()), float(w[np.argmax(sig)])))
-    return out
+    reference = cover_reference(current_loop_plant(opts.thickness_m, opts), opts)
+    return [cover_check(current_loop_plant(h, opts), reference, opts, h) for h in opts.sweep_thickness_m[1:]]
+
+
+def cover_reference(p0: ct.StateSpace, options: PlateMuOptions) -> tuple[np.ndarray, np.ndarray]:
+    """``(P0(jw) (F, 5, 5), Wza(jw) (F, 5))`` on ``options.freq_rad_s``: what every :func:`cover_check`
+    against the design plant ``p0`` compares with (computed once for a sweep)."""
+    w = options.freq_rad_s
+    return freqresp(p0, w), np.stack([freqresp(ct.ss(t), w)[:, 0, 0] for t in wza()], axis=1)
+
+
+def cover_check(p: ct.StateSpace, reference: tuple[np.ndarray, np.ndarray], options: PlateMuOptions,
+                thickness_m: float) -> CoverCheck:
+    """Eq. (14) for the current-loop plant ``p`` against the design's (``reference``: :func:`cover_reference`)
+    on ``options.freq_rad_s``.
+
+    The additive cover certifies robust stability only for a stable ``P - P0``: a plant whose unstable
+    poles differ from the design's (a thinner plate, a rig with more modes) is not covered by it,
+    whatever the ratio (the report shows the poles beside it)."""
+    w = options.freq_rad_s
+    p0_response, wa = reference
+    scaled = (freqresp(p, w) - p0_response) / options.output_scale / wa[:, None, :]
+    sig = np.linalg.svd(scaled, compute_uv=False)[:, 0]
+    return CoverCheck(thickness_m, float(np.abs(scaled).max()), float(sig.max()), float(w[np.argmax(sig)]))
 
 
 def hasegawa_operating_point(options: PlateMuOptions, lin: Any) -> dict[str, float]:

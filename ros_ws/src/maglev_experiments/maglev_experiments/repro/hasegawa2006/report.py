@@ -1,11 +1,14 @@
 """``maglev repro hasegawa2006``: Hasegawa et al. (2006) sec. 6 on the toolkit's ``plate_hasegawa`` model.
 
 :func:`run` designs the mu controller (eq. 10, Wzm 11, Wza 12, 4 D-K iterations; controller file under
-``controllers/``) and the LQR (Q = I, R = I) on the 0.3 mm plate, checks the additive cover (14), plots
+``controllers/``) and the LQR (Q = I, R = I, eq. 19's form) on the 0.3 mm plate, checks the additive cover (14), plots
 the weights (Figs. 7, 8), sizes the impulse on all pair voltages for a 1.0 mm plate-centre half amplitude
 (sec. 6.3) on the 0.3 mm plate with mu, and runs both controllers on the 0.3 and 0.18 mm plates: one
 nominal transient each (Figs. 9, 10) and ``trials`` randomised trials each (success rate, settling time;
-CSV per case). ``report.md`` puts the paper's numbers next to ours; ``report.json`` holds the summary.
+CSV per case). Then the studies of the rig the paper's model leaves out: its modes one at a time and
+alone (:mod:`.rig_modes`), the paper-form LQR with more gain, the pair pitch (:mod:`.holding`), the units
+of the weights (:mod:`.units`) and the effects table (:mod:`.effects`). ``report.md`` puts the paper's
+numbers next to ours; ``report.json`` holds the summary.
 """
 
 from __future__ import annotations
@@ -20,10 +23,11 @@ import numpy as np
 from maglev_experiments.repro.hasegawa2006 import cases as hc
 from maglev_experiments.repro.hasegawa2006 import problem as hz
 from maglev_experiments.repro.hasegawa2006 import study
-from maglev_experiments.repro.hasegawa2006.plots import plot_pair_pitch, plot_transients, plot_weights
+from maglev_experiments.repro.hasegawa2006.effects import case_spec, effect_study
+from maglev_experiments.repro.hasegawa2006.plots import plot_effects, plot_pair_pitch, plot_transients, plot_weights
 from maglev_experiments.repro.hasegawa2006.report_text import report_text
 from maglev_experiments.simulation.runner import design
-from maglev_experiments.simulation.trials import ImpulseSpec, Randomisation, TrialSpec, run_trials
+from maglev_experiments.simulation.trials import ImpulseSpec, Randomisation, get_scheduler, run_trials
 from maglev_plant.models.plate_layout import SHIPPED_PAIR_PITCH_M
 
 __all__ = ["PAPER", "run"]
@@ -65,14 +69,22 @@ def _designs(out: Path, dk_iterations: int, rate_hz: float) -> tuple[dict[str, A
     info["law_settings"] = {"mu": {"controller_file": info["controller_file"]}, "lqr": dict(hc.LQR_SETTINGS)}
     if mu.success and mu.path is not None:
         controllers["mu"] = design(nominal, "mu", rate_hz, {"controller_file": str(mu.path)})
-        # sec. 6.2: an LQR whose 0.3 mm centre std equals mu's (R scaling cannot: its estimator is the knob)
-        tuning = study.tune_lqr_to_match_std(nominal.linearize(), controllers["mu"], knob="force_noise_n",
-                                             bounds=(1e-4, 1e4), rate_hz=rate_hz, base_settings=hc.LQR_SETTINGS)
+        # sec. 6.2: an LQR whose 0.3 mm centre std equals mu's. The paper's form (eq. 19) has r as its knob,
+        # but no r reaches mu's std (measured here, kept in the report); the Kalman form's estimator does.
+        lin = nominal.linearize()
+        paper_form = study.tune_lqr_to_match_std(lin, controllers["mu"], knob="r",
+                                                 bounds=(1e-6, 1e6), rate_hz=rate_hz, base_settings=hc.LQR_SETTINGS)
+        kalman = {**hc.LQR_SETTINGS, "estimator": "kalman"}
+        tuning = study.tune_lqr_to_match_std(lin, controllers["mu"], knob="force_noise_n",
+                                             bounds=(1e-4, 1e4), rate_hz=rate_hz, base_settings=kalman)
         info["lqr_std_matching"] = {"success": tuning.success, "message": tuning.message, "knob": tuning.knob,
                                     "value": tuning.value, "std_lqr_m": tuning.std_lqr_m,
-                                    "std_mu_m": tuning.std_target_m}
+                                    "std_mu_m": tuning.std_target_m, "estimator": "kalman",
+                                    "paper_form": {"success": paper_form.success, "message": paper_form.message,
+                                                   "knob": paper_form.knob, "value": paper_form.value,
+                                                   "std_lqr_m": paper_form.std_lqr_m}}
         if tuning.success:
-            matched = {**hc.LQR_SETTINGS, tuning.knob: tuning.value}
+            matched = {**kalman, tuning.knob: tuning.value}
             controllers["lqr-matched"] = design(nominal, "lqr", rate_hz, matched)
             info["law_settings"]["lqr-matched"] = matched
     return info, controllers
@@ -97,7 +109,7 @@ def run(out_dir: str | Path, *, trials: int = 20, scheduler: Any = "local", work
         at_s: float = 3.0, pulse_s: float = 0.005, hold_s: float = 0.5, dk_iterations: int = 4,
         noise_std_m: float = 5e-6, start: str = "rest", rest_gap_m: float = REST_GAP_M,
         rest_gap_jitter_m: float = 0.2e-3,
-        offset_m: float = 0.0, resistance_drift: float = 0.0,
+        offset_m: float = 0.0, resistance_drift: float = 0.0, effect_trials: int = 4,
         bias: hc.Bias = "levitated", progress: bool = True, record: bool = True) -> dict[str, Any]:
     """Run the reproduction into ``out_dir``; returns the JSON-able summary (numbers and file paths).
 
@@ -128,14 +140,18 @@ def run(out_dir: str | Path, *, trials: int = 20, scheduler: Any = "local", work
         hand lies on its supports), initial gap offsets +-offset_m (m, set-point starts), coil-resistance
         drift (+- fraction; 0: +-5 % is a +-13 K coil temperature, a cold against a hot rig rather than one
         run against the next, and the paper reports none); the impulse start jitters within one sample.
+    effect_trials : int
+        Trials per case on each row of the effects table (:mod:`.effects`: each physical effect the
+        paper's model leaves out, alone, then the rig with all of them); same randomisation and seed.
     bias : {"levitated", "design"}
         Operating point of the 0.3 mm controllers on the 0.18 mm plate (:mod:`.hasegawa_cases`).
     record : bool
         Also run the impulse experiments through the ROS graph, recorded to bags under ``bags/``
         (:mod:`.hasegawa_bags`), and check them against the ROS-free runs.
     """
-    if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
-        raise ValueError(f"trials: must be a whole number >= 1, not {trials!r}")
+    for name, count in (("trials", trials), ("effect_trials", effect_trials)):
+        if isinstance(count, bool) or not isinstance(count, int) or count < 1:
+            raise ValueError(f"{name}: must be a whole number >= 1, not {count!r}")
     if not (np.isfinite(band_m) and band_m > 0):
         raise ValueError(f"band_m: must be positive, not {band_m!r}")
     if start not in ("rest", "setpoint"):
@@ -150,7 +166,7 @@ def run(out_dir: str | Path, *, trials: int = 20, scheduler: Any = "local", work
         "duration_s": duration_s, "rate_hz": rate_hz, "at_s": at_s, "pulse_s": pulse_s, "hold_s": hold_s,
         "dk_iterations": dk_iterations, "noise_std_m": noise_std_m, "offset_m": offset_m,
         "resistance_drift": resistance_drift, "bias": bias, "start": start, "rest_gap_jitter_m": rest_gap_jitter_m,
-        "rest_gap_m": rest_gap_m}}
+        "rest_gap_m": rest_gap_m, "effect_trials": effect_trials}}
     summary["mu_design"], controllers = _designs(out, dk_iterations, rate_hz)
     summary["figures"] = _weights(out)
     if "mu" not in controllers:
@@ -183,29 +199,34 @@ def run(out_dir: str | Path, *, trials: int = 20, scheduler: Any = "local", work
                                   impulse_jitter_samples=1.0, resistance_drift=resistance_drift,
                                   resistance_field="resistance_ohm" if resistance_drift > 0 else None,
                                   rest_gap_jitter_m=rest_gap_jitter_m if start == "rest" else 0.0)
-    impulse = ImpulseSpec(sizing.impulse_v_s, pulse_s=pulse_s, at_s=at_s, target="actuators")
-    mu_file = summary["mu_design"]["controller_file"]
-    for case in cases.values():
-        law, h = case["law"], case["thickness_m"]
-        settings = {} if law == "mu" else summary["mu_design"]["law_settings"][law]
-        spec = TrialSpec(model="plate_hasegawa", law="mu" if law == "mu" else "lqr", rate_hz=rate_hz,
-                         duration_s=duration_s, impulse=impulse, band_m=band_m, hold_s=hold_s,
-                         overrides={"thickness_m": h, "drop_gap_m": rest_gap_m},
-                         design_overrides={"thickness_m": hc.DESIGN_THICKNESS_M},
-                         bias=bias, law_settings=settings, controller_file=mu_file if law == "mu" else None,
-                         randomisation=randomisation, seed=seed, start=start)
-        ts = run_trials(spec, trials, scheduler=scheduler, workers=workers,
-                        progress=None if progress else (lambda *a: None))
-        csv = ts.write_csv(out / f"trials_{law}_h{h * 1e3:.2f}mm.csv")
-        drift = {ok: [abs(r.conditions.resistance_scale - 1.0) for r in ts.results if r.success is ok]
-                 for ok in (True, False)}
-        case["trials"] = {**ts.summary.to_dict(), "csv": str(csv), "wall_s": ts.wall_s, "scheduler": ts.scheduler,
-                          "final_rms_median_m": float(np.median([r.final_rms_m for r in ts.results])),
-                          "messages": sorted({r.message.split(" at ")[0] for r in ts.results if not r.success}),
-                          "max_drift_success": max(drift[True], default=None),
-                          "min_drift_failure": min(drift[False], default=None)}
-    summary["cases"] = cases
+    spec_options: dict[str, Any] = {
+        "impulse": ImpulseSpec(sizing.impulse_v_s, pulse_s=pulse_s, at_s=at_s, target="actuators"),
+        "randomisation": randomisation, "rest_gap_m": rest_gap_m, "rate_hz": rate_hz, "duration_s": duration_s,
+        "band_m": band_m, "hold_s": hold_s, "bias": bias, "seed": seed, "start": start,
+        "controller_file": summary["mu_design"]["controller_file"]}
+    law_settings = summary["mu_design"]["law_settings"]
+    quiet = None if progress else (lambda *a: None)
+    with get_scheduler(scheduler, workers) as pool:  # one pool for every case and effect: start-up paid once
+        for case in cases.values():
+            law, h = case["law"], case["thickness_m"]
+            spec = case_spec(law, h, law_settings=law_settings[law], **spec_options)
+            ts = run_trials(spec, trials, scheduler=pool, progress=quiet)
+            csv = ts.write_csv(out / f"trials_{law}_h{h * 1e3:.2f}mm.csv")
+            drift = {ok: [abs(r.conditions.resistance_scale - 1.0) for r in ts.results if r.success is ok]
+                     for ok in (True, False)}
+            case["trials"] = {
+                **ts.summary.to_dict(), "csv": str(csv), "wall_s": ts.wall_s, "scheduler": ts.scheduler,
+                "final_rms_median_m": float(np.median([r.final_rms_m for r in ts.results])),
+                "messages": sorted({r.message.split(" at ")[0] for r in ts.results if not r.success}),
+                "max_drift_success": max(drift[True], default=None),
+                "min_drift_failure": min(drift[False], default=None)}
+        summary["cases"] = cases
+        case_laws = {name: (c["law"], c["thickness_m"], law_settings[c["law"]]) for name, c in cases.items()}
+        summary["effects"] = _effects(case_laws, effect_trials, pool, quiet, spec_options)
+    summary["figures"]["effects"] = str(plot_effects(out / "effects.png", summary["effects"]))
     summary["rig_modes"] = _rig_modes(controllers)
+    summary["single_modes"] = _single_modes(controllers)
+    summary["lqr_gain"] = _lqr_gain()
     summary["pair_pitch"] = _pair_pitch()
     summary["figures"]["pair_pitch"] = str(plot_pair_pitch(out / "pair_pitch.png", summary["pair_pitch"],
                                                            SHIPPED_PAIR_PITCH_M))
@@ -214,9 +235,20 @@ def run(out_dir: str | Path, *, trials: int = 20, scheduler: Any = "local", work
     if record:
         from maglev_experiments.repro.hasegawa2006.bags import record_all
 
-        summary["recorded"] = record_all(out, mu_file, sizing.impulse_v_s, pulse_s, at_s, duration_s, rate_hz)
+        summary["recorded"] = record_all(out, spec_options["controller_file"], sizing.impulse_v_s, pulse_s, at_s,
+                                         duration_s, rate_hz)
     summary["message"] = "ok"
     return _finish(out, summary, started)
+
+
+def _effects(cases: dict[str, Any], trials: int, pool: Any, progress: Any,
+             spec_options: dict[str, Any]) -> dict[str, Any]:
+    """The effects table (:mod:`effects`): every case's trials on each effect alone and on the rig."""
+    rows = effect_study(cases, trials, scheduler=pool, progress=progress, **spec_options)
+    return {"trials": trials, "rows": [
+        {"effect": r.effect, "case": r.case, "success_rate": r.summary["success_rate"],
+         "settling_median_s": r.summary["settling_median_s"], "failures": r.summary["failures"],
+         "n_trials": r.summary["n_trials"], "wall_s": r.wall_s} for r in rows]}
 
 
 def _rig_modes(controllers: dict[str, Any]) -> dict[str, Any]:
@@ -231,6 +263,25 @@ def _rig_modes(controllers: dict[str, Any]) -> dict[str, Any]:
              "stable": r.stable, "worst_pole_real_rad_s": {k: v.real for k, v in r.worst_pole_rad_s.items()}}
             for r in mode_study(controllers, thickness_m=h)]
     return out
+
+
+def _single_modes(controllers: dict[str, Any]) -> dict[str, Any]:
+    """Each left-out mode alone on the design's five (:func:`rig_modes.single_mode_study`), both plates."""
+    from maglev_experiments.repro.hasegawa2006.rig_modes import single_mode_study
+
+    return {f"{h * 1e3:.2f} mm": [
+        {"mode": list(r.mode), "frequency_hz": r.frequency_hz, "rhp_poles_rad_s": list(r.rhp_poles_rad_s),
+         "pole_shift_rad_s": r.pole_shift_rad_s, "cover_ratio": r.cover_ratio, "stable": r.stable}
+        for r in single_mode_study(controllers, thickness_m=h)] for h in THICKNESSES_M}
+
+
+def _lqr_gain() -> list[dict[str, Any]]:
+    """The paper-form LQR with more gain (smaller r) on the whole rig plate (:func:`rig_modes.lqr_gain_study`)."""
+    from maglev_experiments.repro.hasegawa2006.rig_modes import lqr_gain_study
+
+    return [{"r": row.r, "stable": {f"{h * 1e3:.2f} mm": v for h, v in row.stable.items()},
+             "worst_pole_rad_s": {f"{h * 1e3:.2f} mm": v for h, v in row.worst_pole_rad_s.items()}}
+            for row in lqr_gain_study(hc.LQR_SETTINGS)]
 
 
 def _pair_pitch() -> list[dict[str, Any]]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -40,13 +41,20 @@ def _design_lines(d: Mapping[str, Any]) -> list[str]:
     lines += [f"| {c['thickness_m'] * 1e3:.3f} | {c['entry_ratio']:.3g} | {c['sigma_ratio']:.3g} | "
               f"{c['worst_freq_rad_s']:.3g} | {c['holds']} |" for c in d["cover_check"]]
     lines += ["", "LQR: the `lqr` law with Q = I, R = I (q_gap = q_velocity = q_current = r = 1, SI) on the "
-              "0.3 mm plate, steady-state current estimator.", ""]
+              "0.3 mm plate in the paper's form (eq. 19, `estimator: difference`): the continuous gain (eq. 20) "
+              "on the modal coordinates read from the gaps (Phi_s^-1, eq. 8), their sampled derivative and the "
+              "measured currents; no estimator.", ""]
     m = d.get("lqr_std_matching")
     if m:
+        pf = m.get("paper_form", {})
+        paper_form = (f"In the paper's form no command weight r in [1e-6, 1e6] reaches it (closest: r = "
+                      f"{pf['value']:.3g}, {pf['std_lqr_m'] * 1e6:.3g} um; as r grows the law tends to the "
+                      "minimum-energy one, as r falls the sampled loop is lost), " if pf and not pf["success"]
+                      else "")
         lines += [f"Sec. 6.2, LQR matched to mu's 0.3 mm plate-centre standard deviation under the same sensor "
-                  f"noise ({m['std_mu_m'] * 1e6:.3g} um): scaling R cannot (the LQR stays quieter), its estimator's "
-                  f"assumed force noise can: `{m['knob']}` = {m['value']:.4g} gives {m['std_lqr_m'] * 1e6:.4g} um "
-                  f"({m['message']}). The rows `lqr-matched` fly that LQR.", ""]
+                  f"noise ({m['std_mu_m'] * 1e6:.3g} um). {paper_form}the `lqr` law with its Kalman estimator "
+                  f"reaches it through the estimator's assumed force noise: `{m['knob']}` = {m['value']:.4g} "
+                  f"gives {m['std_lqr_m'] * 1e6:.4g} um ({m['message']}). The rows `lqr-matched` fly that LQR.", ""]
     return lines
 
 
@@ -84,7 +92,7 @@ def _failures(cases: Mapping[str, Any]) -> str:
             "voltage: the current and the force change with it), where the trials draw one, moves the steady "
             "gaps, by more than the band beyond a drift of a few per cent. The paper's LQR difficulty at "
             "0.18 mm (30 %) is not reproduced by the lift-off itself: the five-mode plate is lifted by both "
-            "laws. The rig's unmodelled dynamics (above) and LQR's smaller margins are the likely cause there.")
+            "laws. Where the rig's modes make the difference, see 'Which of the rig's physics matter'.")
 
 
 def _start_text(o: Mapping[str, Any]) -> str:
@@ -99,6 +107,21 @@ def _pct3(v: float | None) -> str:
     return "-" if v is None else f"{100 * v:.1f} %"
 
 
+def _decay_text(summary: Mapping[str, Any]) -> str:
+    """The decay rate a settling time implies, the paper's next to ours (trial medians)."""
+    rate = math.log(1e-3 / summary["options"]["band_m"])  # a 1 mm excursion into the band: e-foldings
+    parts = []
+    for name, settle in summary["paper"]["settling_s"].items():
+        ours = (summary["cases"].get(name) or {}).get("trials", {}).get("settling_median_s")
+        if ours:
+            parts.append(f"{name}: paper {settle} s, about {rate / settle:.2g} 1/s; ours {ours:.3g} s, about "
+                         f"{rate / ours:.3g} 1/s")
+    if not parts:
+        return ""
+    return ("A 1 mm excursion that falls into the band in a settling time t decays at about ln(1 mm / band) / t; "
+            "the paper's loops decayed an order of magnitude slower than ours: " + "; ".join(parts) + ".")
+
+
 def _differ(summary: Mapping[str, Any]) -> list[str]:
     o, cases = summary["options"], summary["cases"]
     other = "design" if o["bias"] == "levitated" else "levitated"
@@ -110,12 +133,12 @@ def _differ(summary: Mapping[str, Any]) -> list[str]:
     return [
         "## Where and why they differ", "",
         "* Settling times: ours are the time after the impulse until every sensor gap stays within "
-        f"5 mm +- {o['band_m'] * 1e3:.3g} mm. Our rig model has no unmodelled dynamics: no eddy-current "
-        "losses in the plate or the cores, no amplifier lag or current-loop bandwidth limit, no sensor "
-        "filter, no structural modes beyond the five modelled ones (the real 800 x 600 x 0.3 mm plate has "
-        "many more, lightly damped, that the impulse excites), no frame compliance. The paper's 1.4-4.7 s "
-        "are dominated by such slow, lightly damped motion; our nominal loops are well damped and settle "
-        "an order of magnitude faster. The Fig. 9/10 traces did not survive, so the paper's band is unknown.",
+        f"5 mm +- {o['band_m'] * 1e3:.3g} mm. " + _decay_text(summary) + " None of the physics the 5-mode "
+        "model leaves out slows them (section 'Which of the rig's physics matter'): the amplifier lag, the "
+        "sensor filter, the eddy-current drag and the internal damping move the settling by hundredths of a "
+        "second, and the rig's elastic modes, where a law holds them, by tenths; from (2,2) on none of these "
+        "laws holds them (an LQR of the paper's form with more gain does: 'More gain'). The Fig. 9/10 traces "
+        "did not survive, so the paper's band is unknown.",
         "* Robustness at 0.18 mm: with the controllers re-centred on the levitated plate's equilibrium "
         "(bias = 'levitated': the bias voltages of the plate on the rig, as the toolkit's file laws do) the "
         "linear loops of both controllers stay stable and well damped on the 0.18 mm plate (nominal runs "
@@ -134,9 +157,10 @@ def _differ(summary: Mapping[str, Any]) -> list[str]:
         f"{o['pulse_s'] * 1e3:.3g} ms) rather than on the control currents, and the trial randomisation "
         f"(sensor noise {o['noise_std_m'] * 1e6:.3g} um std, {_start_text(o)}, "
         f"one-sample jitter, resistance +-{100 * o['resistance_drift']:.3g} %).",
-        "* The LQR rows are Q = I, R = I in SI units as printed (eq. 18); the paper also says its LQR's 0.3 mm "
-        "standard deviation matched mu's (sec. 6.2), which ours does not: the `lqr-matched` rows are the LQR "
-        "tuned to match (`tune_lqr_to_match_std`, on the estimator's force-noise level).",
+        "* The LQR rows are Q = I, R = I in SI units as printed (eq. 18), in the paper's form (eq. 19); the "
+        "paper also says its LQR's 0.3 mm standard deviation matched mu's (sec. 6.2), which ours does not: the "
+        "`lqr-matched` rows are the Kalman-form LQR tuned to match (`tune_lqr_to_match_std`, on the "
+        "estimator's force-noise level).",
         "",
     ]
 
@@ -175,6 +199,9 @@ def report_text(summary: Mapping[str, Any]) -> str:
     lines += _mu_units(summary.get("mu_units") or [])
     lines += _pair_pitch(summary.get("pair_pitch") or [])
     lines += _rig_modes(summary.get("rig_modes") or {})
+    lines += _single_modes(summary.get("single_modes") or {})
+    lines += _lqr_gain(summary.get("lqr_gain") or [])
+    lines += _effects(summary.get("effects") or {})
     lines += _differ(summary)
     return "\n".join(lines)
 
@@ -242,6 +269,87 @@ def _rig_modes(study: Mapping[str, Any]) -> list[str]:
             lines.append(f"| {r['n_modes']} | ({r['mode'][0]},{r['mode'][1]}) | {r['frequency_hz']:.2f} | "
                          f"{r['plate_stiffness_s2']:.0f} | {r['net_stiffness_s2']:.0f} | {loops} |")
         lines.append("")
+    return lines
+
+
+def _single_modes(plates: Mapping[str, Any]) -> list[str]:
+    """Each left-out mode alone (``single_modes``): eq. (14)'s cover of it, the unstable poles, the loops."""
+    if not plates:
+        return []
+    lines = ["### Each left-out mode alone", "",
+             "The design's 5 modes plus one. Cover = max over frequency of sigma((P_M - P) Wza^-1), eq. (14)'s "
+             "condition for that mode (P: the design plant with the current loop, in the design's units); "
+             "shift = the largest move of the design plant's unstable poles (rad/s). A cover below 1 certifies "
+             "the mu loop (robust-stability peak below 1) only for a stable P_M - P, i.e. unchanged unstable "
+             "poles; a mode that moves them is not certified by it, and the loops say which ones a law holds "
+             "all the same.", ""]
+    for plate, rows in plates.items():
+        laws = sorted(rows[0]["stable"]) if rows else []
+        lost = {law: [f"({r['mode'][0]},{r['mode'][1]})" for r in rows if not r["stable"][law]] for law in laws}
+        covered_lost = [f"({r['mode'][0]},{r['mode'][1]})" for r in rows
+                        if r["cover_ratio"] < 1 and not all(r["stable"].values())]
+        lines += [f"**{plate}**", "", "| added | f (Hz) | shift (rad/s) | cover | " +
+                  " | ".join(f"{law} loop" for law in laws) + " |", "|---|---|---|---|" + "---|" * len(laws)]
+        lines += [f"| ({r['mode'][0]},{r['mode'][1]}) | {r['frequency_hz']:.2f} | {r['pole_shift_rad_s']:.3g} | "
+                  f"{r['cover_ratio']:.3g} | " + " | ".join("stable" if r["stable"][law] else "UNSTABLE"
+                                                            for law in laws) + " |" for r in rows]
+        moved = sum(r["pole_shift_rad_s"] > 1e-6 for r in rows)
+        lines += ["", f"{moved} of the {len(rows)} modes move the unstable poles. Lost: "
+                  + "; ".join(f"{law} {', '.join(m) or 'none'}" for law, m in lost.items())
+                  + f". Covered (ratio < 1) and still lost by some law: {', '.join(covered_lost) or 'none'}.", ""]
+    return lines
+
+
+def _lqr_gain(rows: list[Mapping[str, Any]]) -> list[str]:
+    """The paper-form LQR with smaller command weights r on the whole rig plate (``lqr_gain``)."""
+    if not rows:
+        return []
+    plates = list(rows[0]["stable"])
+    holds = [f"{r['r']:.0e}" for r in rows if all(r["stable"].values())]
+    lines = ["### More gain", "",
+             "The LQR in the paper's form (Q = I, eq. 19) with a smaller command weight r, designed on the "
+             "0.3 mm 5-mode plate as before, flown (linear, sampled) on the whole rig plate: least stable "
+             "pole, rad/s.", "",
+             "| r | " + " | ".join(plates) + " |", "|---|" + "---|" * len(plates)]
+    lines += [f"| {r['r']:.0e} | " + " | ".join(
+        f"{'holds' if r['stable'][p] else 'loses it'} ({r['worst_pole_rad_s'][p]:+.3g})" for p in plates) + " |"
+        for r in rows]
+    lines += ["", "Holds both plates: " + (f"r = {', '.join(holds)}" if holds else "no r") + ". A 5-mode law of "
+              "the paper's structure can hold every mode of the rig, at a gain the printed weights do not "
+              "ask for, and only just (its slowest poles are the plate's lightly held elastic modes).", ""]
+    return lines
+
+
+def _effects(effects: Mapping[str, Any]) -> list[str]:
+    """Each effect the paper's model leaves out, alone, then the rig (``effects``)."""
+    rows = effects.get("rows") or []
+    if not rows:
+        return []
+    names = list(dict.fromkeys(r["effect"] for r in rows))
+    cases = list(dict.fromkeys(r["case"] for r in rows))
+    cell = {(r["effect"], r["case"]): r for r in rows}
+
+    def text(r: Mapping[str, Any]) -> str:
+        settle = "-" if r["settling_median_s"] is None else f"{r['settling_median_s']:.3f} s"
+        return f"{100 * r['success_rate']:.0f} % / {settle}"
+
+    base = names[0]
+    moved = [n for n in names[1:] if any(
+        abs(cell[(n, c)]["success_rate"] - cell[(base, c)]["success_rate"]) >= 0.25 for c in cases)]
+    lines = ["## Which of the rig's physics matter", "",
+             f"Every case's trials ({effects['trials']} a case, the same lift-off, impulse, randomisation and "
+             "seed as above) on the paper's 5-mode plate, with one effect of `hasegawa2006_rig` switched on "
+             "(or the internal damping off), then on the rig with all of them. The laws are the same 0.3 mm "
+             "designs throughout. Cell: success rate / median settling after the impulse. Figure: "
+             "`effects.png`.", "",
+             "| plant | " + " | ".join(cases) + " |", "|---|" + "---|" * len(cases)]
+    lines += [f"| {n} | " + " | ".join(text(cell[(n, c)]) for c in cases) + " |" for n in names]
+    def lost(n: str) -> str:
+        cases_lost = [c for c in cases if cell[(base, c)]["success_rate"] - cell[(n, c)]["success_rate"] >= 0.25]
+        return f"{n} ({', '.join(cases_lost) or 'none lost'})"
+
+    lines += ["", "Effects that move some case's success rate by 25 points or more, with the cases they cost: "
+              + ("; ".join(lost(n) for n in moved) if moved else "none") + ".", ""]
     return lines
 
 

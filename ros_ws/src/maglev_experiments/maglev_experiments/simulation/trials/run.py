@@ -1,7 +1,8 @@
 """One trial: draw its conditions, run the noisy closed loop, judge success and settling.
 
 Success (Hasegawa et al. 2006, Sec. 6.3: "steady levitation"): no CONTACT or DROP event during
-the run, and every sensed gap (the model's ``sense`` kernel, before the added noise) settles
+the run (for a lift-off, no DROP after the impulse: before it the plate may touch its supports again
+as it rises), and every sensed gap (the model's ``sense`` kernel, before the added noise) settles
 into ``set point +- band_m`` and stays there for at least
 ``hold_s`` before the end. The settling time is measured from the (jittered) impulse start to the
 first sample after the last excursion of any gap outside the band.
@@ -220,7 +221,9 @@ def run_trial(spec: TrialSpec, index: int) -> TrialResult:
     pulse = pulse_samples(spec.impulse, conditions.impulse_time_s, dt, n)
     zero = np.zeros(n)
     force, offset = (zero, pulse) if spec.impulse.target == "actuators" else (pulse, zero)
-    outcome = run_noisy_loop(plant, nom.controller, x0, dt, force, offset, noise)
+    # a lift-off is over at the impulse: before it the plate may touch its supports again as it rises
+    lift_off_samples = int(np.argmax(pulse != 0)) if spec.start == "rest" and np.any(pulse) else 0
+    outcome = run_noisy_loop(plant, nom.controller, x0, dt, force, offset, noise, lift_off_samples)
     s = settling(outcome.gap_m, nom.setpoint_m, dt, conditions.impulse_time_s, spec.band_m, spec.hold_s)
     moving = settling(outcome.gap_m, nom.setpoint_m, dt, conditions.impulse_time_s, spec.band_m, spec.hold_s,
                       around="final")

@@ -54,6 +54,13 @@ class Scheduler(abc.ABC):
         """Short text for the trial set (e.g. ``local(2, spawn)``)."""
         return self.name
 
+    def __enter__(self) -> Scheduler:
+        """Hold what the scheduler needs across ``run_trials`` calls (a pool); nothing by default."""
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
 
 _SCHEDULERS: dict[str, Callable[..., Scheduler]] = {}
 

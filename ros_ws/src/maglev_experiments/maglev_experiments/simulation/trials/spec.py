@@ -38,15 +38,17 @@ def _finite(name: str, value: object, *, positive: bool = False, nonnegative: bo
 
 
 def _pairs(name: str, value: Mapping[str, Any] | Pairs) -> Pairs:
-    """A mapping (or pairs) as sorted ``(key, value)`` pairs: immutable, picklable, hashable."""
+    """A mapping (or pairs) as sorted ``(key, value)`` pairs: immutable, picklable, hashable. A value is a
+    number, a string, or a sequence of numbers (a parameter list such as ``mode_x_index``, kept as a tuple)."""
     items = value.items() if isinstance(value, Mapping) else value
     try:
-        pairs = tuple(sorted((str(k), v) for k, v in items))
+        pairs = tuple(sorted((str(k), tuple(v) if isinstance(v, (list, tuple)) else v) for k, v in items))
     except (TypeError, ValueError):
         raise TrialSpecError(name, f"must be a mapping of names to values, not {value!r}") from None
     for key, item in pairs:
-        if not isinstance(item, (int, float, str, bool)):
-            raise TrialSpecError(f"{name}.{key}", f"must be a number or a string, not {item!r}")
+        scalars = item if isinstance(item, tuple) else (item,)
+        if not scalars or not all(isinstance(v, (int, float, str, bool)) for v in scalars):
+            raise TrialSpecError(f"{name}.{key}", f"must be a number, a string or a list of numbers, not {item!r}")
     return pairs
 
 
