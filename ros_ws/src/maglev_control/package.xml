@@ -8,13 +8,17 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>maglev_interfaces</exec_depend>
   <exec_depend>maglev_plant</exec_depend>
+  <!-- rosdep keys of ros/rosdistro rosdep/python.yaml -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-numba</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <!-- keys that install from PyPI (pinned in requirements/lock.txt) -->
+  <exec_depend>python-control-pip</exec_depend>
+  <exec_depend>python-slycot-pip</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

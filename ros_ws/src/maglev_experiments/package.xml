@@ -9,12 +9,22 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>maglev_interfaces</exec_depend>
   <exec_depend>maglev_plant</exec_depend>
   <exec_depend>maglev_control</exec_depend>
+  <!-- rosdep keys of ros/rosdistro rosdep/python.yaml -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-numba</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-argcomplete</exec_depend>
+  <!-- keys that install from PyPI (pinned in requirements/lock.txt) -->
+  <exec_depend>python-control-pip</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
+  <exec_depend>mcap-ros2-support</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -164,7 +164,27 @@ def main(argv: Sequence[str] | None = None) -> int:
     return _main(list(argv))
 
 
+def complete() -> None:
+    """Shell completion (argcomplete; ``eval "$(register-python-argcomplete maglev)"``): when the shell
+    asks (``_ARGCOMPLETE`` set), build the parser of the command being typed only, as a run does, so a
+    completion imports one command's module; argcomplete prints the choices and exits the process."""
+    if "_ARGCOMPLETE" not in os.environ:
+        return
+    import shlex
+
+    import argcomplete
+
+    line = os.environ.get("COMP_LINE", "")[: int(os.environ.get("COMP_POINT", "0") or 0) or None]
+    try:
+        words = shlex.split(line)[1:]
+    except ValueError:  # an unclosed quote: complete the command names
+        words = []
+    typed = command_of(words[:-1] if words and not line.endswith(" ") else words)
+    argcomplete.autocomplete(build_parser(typed))
+
+
 def _main(argv: list[str]) -> int:
+    complete()
     as_json = wants_json(argv)
     command = command_of(argv) or ""
     try:
