@@ -48,6 +48,44 @@ def test_every_published_sample_is_in_the_bag(recorded) -> None:
     assert counts["/clock"] >= n + 1
 
 
+def test_log_time_is_plant_time_and_publish_time_the_wall_clock(recorded) -> None:
+    from mcap.reader import make_reader
+
+    from maglev_experiments.bags import read_topic_arrays
+
+    bag, _ = recorded
+    gap = read_topic_arrays(bag, "/gap")
+    np.testing.assert_array_equal(gap.log_time_ns, gap.stamp_ns)  # each sample logs at its own time
+    manifest = read_manifest(bag)
+    start, span = manifest["starting_time"]["nanoseconds_since_epoch"], manifest["duration"]["nanoseconds"]
+    assert (start, span) == (int(gap.stamp_ns.min()), int(gap.stamp_ns.max() - gap.stamp_ns.min()))
+    assert span == 1_000_000_000  # samples 0..1000 at 1 kHz: the plant's span, whatever the wall took
+    assert manifest["custom_data"]["maglev.log_time"] == "plant"
+    (mcap,) = bag.glob("*.mcap")
+    with mcap.open("rb") as f:
+        publish = [m.publish_time for _, _, m in make_reader(f).iter_messages(log_time_order=False)]
+    assert min(publish) > 10**18, "publish_time: the wall-clock receive time"
+
+
+def test_each_topic_has_its_publishers_qos_as_the_contract_offers_it(recorded) -> None:
+    from rosbags.rosbag2.metadata import parse_qos
+
+    from maglev_plant.graph_contract import RECORDED_TOPICS
+
+    bag, _ = recorded
+    topics = {t["topic_metadata"]["name"]: t for t in read_manifest(bag)["topics_with_message_count"]}
+    with Reader(bag) as reader:
+        by_channel = {c.topic: c.ext.offered_qos_profiles for c in reader.connections}
+    for contract in RECORDED_TOPICS:
+        name = contract.name if contract.name.startswith("/") else "/" + contract.name
+        offered = parse_qos(topics[name]["topic_metadata"]["offered_qos_profiles"])
+        assert offered, f"{name}: no QoS recorded"
+        assert offered == by_channel[name], f"{name}: metadata.yaml and the MCAP channel agree"
+        for q in offered:  # (what DDS discovery carries; history and depth read unknown / 0, as in rosbag2)
+            assert q.reliability.value == contract.qos.reliability.value, name
+            assert q.durability.value == contract.qos.durability.value, name
+
+
 def test_rosbags_anyreader_decodes_every_message(recorded) -> None:
     bag, result = recorded
     decoded: dict[str, int] = {}

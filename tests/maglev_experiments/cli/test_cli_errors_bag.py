@@ -43,6 +43,14 @@ CASES["bag analyze"] += [
     (["analyze", "{d}/notbag", "--plots", "{d}/file"], ["--plots", "not a directory"]),
     (["analyze", "{d}/notbag", "--tables", "{d}/file/x"], ["--tables", "not a directory"]),
 ]
+CASES["bag play"] = [
+    (["play", "{d}/nosuch"], ["DIR", "no such directory"]),
+    (["play", "{d}/notbag", "--json"], ["notbag"]),
+    (["play", "--rate", "0", "{d}/empty"], ["--rate", "> 0"]),
+    (["play", "--clock-period-s", "-1", "{d}/empty"], ["--clock-period-s", " s"]),
+    (["play", "--wait-for-subscribers", "-1", "{d}/empty"], ["--wait-for-subscribers"]),
+    (["play"], ["DIR"]),
+]
 
 
 def _run(case, dirs, capsys):
@@ -52,6 +60,11 @@ def _run(case, dirs, capsys):
 
 @pytest.mark.parametrize("case", CASES["bag info"], ids=lambda c: " ".join(c[0]))
 def test_bag_info_refuses(case, dirs, capsys):
+    _run(case, dirs, capsys)
+
+
+@pytest.mark.parametrize("case", CASES["bag play"], ids=lambda c: " ".join(c[0]))
+def test_bag_play_refuses(case, dirs, capsys):
     _run(case, dirs, capsys)
 
 

@@ -54,6 +54,7 @@ from maglev_plant.models import load_model
 from maglev_plant.rig_claim import Claim
 from maglev_plant.rig_claim_ros import ClaimWatcher
 from maglev_plant.ros_spin import run_node_process
+from maglev_plant.steady_timer import steady_timer
 from maglev_plant.wire import WireFormatError
 
 MODE_OF = {"current": CoilCommand.MODE_CURRENT, "voltage": CoilCommand.MODE_VOLTAGE}
@@ -174,7 +175,7 @@ class ControllerNode(Node):
         self._inputs = [subscription(self, GAP, self._on_gap, raw=True),
                         subscription(self, COIL_CURRENT, self._on_current, raw=True)]
         self.claims = ClaimWatcher(self, self._on_second_plant)
-        self.create_timer(0.25, self._check_plant_silent)
+        steady_timer(self, 0.25, self._check_plant_silent)  # (a liveness check: never on /clock)
         self.get_logger().info(f"law {initial!r} on {model_name} at {self.rate_hz:g} Hz")
 
     def take_inputs_in_process(self) -> None:

@@ -100,7 +100,7 @@ EXPERIMENT_SWEEP_STEP = Topic("experiment/sweep_step", String, INFO_QOS, "experi
 #: Every topic of the graph, in the order the README lists them.
 TOPICS: tuple[Topic, ...] = (GAP, COIL_CURRENT, PLANT_STATE, PLANT_EVENTS, CLOCK, DIAGNOSTICS, RIG_CLAIM,
                              COIL_COMMAND, CONTROLLER_STATUS, FORCE, EXPERIMENT_INFO, EXPERIMENT_SWEEP_STEP)
-#: What a recorder subscribes at start, in this order (its bag's channel order); it may discover more.
+#: What a recorder subscribes at start, in this order; it may discover more.
 RECORDED_TOPICS: tuple[Topic, ...] = (GAP, COIL_CURRENT, COIL_COMMAND, FORCE, PLANT_STATE, PLANT_EVENTS,
                                       CONTROLLER_STATUS, CLOCK, EXPERIMENT_INFO, EXPERIMENT_SWEEP_STEP)
 #: Types whose messages carry ``header`` then ``sample_index`` and are published once per sample

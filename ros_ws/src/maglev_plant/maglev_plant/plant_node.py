@@ -64,6 +64,7 @@ from maglev_plant.rig_claim import Claim
 from maglev_plant.rig_claim_ros import ClaimWatcher
 from maglev_plant.ros_spin import run_node_process
 from maglev_plant.simulator import PlantSimulator, Sample
+from maglev_plant.steady_timer import steady_timer
 from maglev_plant.wire import WireFormatError
 
 _Value = TypeVar("_Value")  # a parameter's value type (str, float, bool)
@@ -184,16 +185,17 @@ class PlantNode(Node):
         subscription(self, FORCE, self._on_force, raw=True)
         self.claim = Claim.new(self.get_fully_qualified_name(), model_name, self.mode, rate_hz)
         self.claims = ClaimWatcher(self, self._on_second_plant, own=self.claim)
-        self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
+        # (steady timers: with use_sim_time a timer on /clock would stop with the samples it watches)
+        steady_timer(self, DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
         if self.mode == "realtime":
             # The samples are computed on a thread of their own when due (maglev_plant.metronome:
             # handing each to the executor cost more than the sample); this timer only starts it
             # once the node spins.
-            self._start_timer = self.create_timer(REALTIME_START_POLL_S, self._start_realtime)
+            self._start_timer = steady_timer(self, REALTIME_START_POLL_S, self._start_realtime)
             self._publish(self.sim.sample())
         else:
             self._last_progress_index = -1
-            self.create_timer(RESEND_PERIOD_S, self._resend_if_stalled)
+            steady_timer(self, RESEND_PERIOD_S, self._resend_if_stalled)
             self._publish(self.sim.sample())
         self.get_logger().info(
             f"{model_name} ({model.source}) at {rate_hz:g} Hz, {self.mode}; gap setpoint "

@@ -15,6 +15,7 @@ from rclpy.node import Node
 
 from maglev_plant.graph_contract import RIG_CLAIM, publisher, subscription
 from maglev_plant.rig_claim import CLAIM_PERIOD_S, Claim, ClaimBook, keeps_rig
+from maglev_plant.steady_timer import steady_timer
 
 ConflictFn = Callable[[Claim, Claim], None]  # (keeper, intruder)
 
@@ -46,7 +47,7 @@ class ClaimWatcher:
         self.reported: set[str] = set()
         self._pub = publisher(node, RIG_CLAIM) if own is not None else None
         subscription(node, RIG_CLAIM, self._on_claim)
-        node.create_timer(CLAIM_PERIOD_S, self._tick)
+        steady_timer(node, CLAIM_PERIOD_S, self._tick)
         self._tick()
 
     def _tick(self) -> None:

@@ -4,7 +4,9 @@ Keys (all under the ``maglev.`` prefix so other tools' custom data is left alone
 
 - ``maglev.experiment``: :class:`ExperimentMetadata` as a JSON object;
 - ``maglev.sweep_steps``: a JSON list of :class:`SweepStep` objects;
-- ``maglev.accounting``: the recorder's message accounting (see :mod:`.accounting`).
+- ``maglev.accounting``: the recorder's message accounting (see :mod:`.accounting`);
+- ``maglev.log_time``: ``"plant"`` or ``"receive"``, the clock of the MCAP log times
+  (:mod:`.recorder`; absent in bags recorded before it: receive time, wall clock).
 
 Times are nanoseconds on the clock of the recorded message stamps (simulation time when the
 graph runs on ``/clock``), so they compare directly with ``header.stamp``.
@@ -23,6 +25,7 @@ from .errors import MetadataError
 KEY_EXPERIMENT = "maglev.experiment"
 KEY_SWEEP_STEPS = "maglev.sweep_steps"
 KEY_ACCOUNTING = "maglev.accounting"
+KEY_LOG_TIME = "maglev.log_time"
 
 Direction = Literal["up", "down"]
 DIRECTIONS: tuple[str, ...] = ("up", "down")

@@ -5,15 +5,30 @@ topic's :meth:`BagRecorder.inbox` (or calls :meth:`BagRecorder.receive`); nothin
 Types come from a typestore (standard ROS 2 types plus ``maglev_interfaces``) so each topic's full
 message definition and RIHS01 hash are embedded and any MCAP/rosbags reader decodes the bag
 without this workspace.
+
+Log time (``log_time="plant"``, what the recorder node uses): each message's MCAP ``log_time`` is
+the plant time of the message and ``publish_time`` its wall-clock receive time. A topic registered
+with ``plant_stamp_of`` (messages stamped by the plant: per-sample data, plant events, ``/clock``)
+is logged at its own stamp; any other message at the latest plant time recorded before it, which
+is what rosbag2's recorder with ``use_sim_time`` writes (receive time on ``/clock``). Own stamps
+rather than the latest ``/clock`` because they are exact whatever the path: a sample's messages all
+log at the sample's time even when ``/clock`` is decimated, off, or comes through DDS while the
+samples come in-process. Messages before the first plant time are held and logged at it (they came
+before the plant's first sample); a recording that hears no plant time in its first
+:data:`EARLY_LIMIT` messages falls back to receive time for all of them. Custom data
+``maglev.log_time`` says which clock a bag's log times are on (absent: receive time, as every bag
+recorded before this key existed). ``log_time="receive"``: the times given are the log times.
 """
 
 from __future__ import annotations
 
+import struct
 import threading
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 from rosbags.interfaces import Qos
 from rosbags.typesys.store import Typestore
@@ -23,6 +38,7 @@ from .errors import RecorderStateError
 from .metadata import (
     KEY_ACCOUNTING,
     KEY_EXPERIMENT,
+    KEY_LOG_TIME,
     KEY_SWEEP_STEPS,
     ExperimentMetadata,
     SweepStep,
@@ -33,6 +49,18 @@ from .writer import BagWriter, WriterOptions
 
 #: Messages an inbox queues before they are written (about 70 samples of the rig's 7 topics).
 INBOX_BATCH = 512
+#: Messages held before the first plant time is known; past it the bag logs receive time.
+EARLY_LIMIT = 20_000
+LogTime = Literal["plant", "receive"]
+_STAMP = struct.Struct("<iI")  # builtin_interfaces/Time: int32 sec, uint32 nanosec
+
+
+def leading_stamp_ns(data: bytes | memoryview) -> int:
+    """The ``builtin_interfaces/Time`` a serialized message starts with, ns: ``header.stamp`` of a
+    message whose first field is its header, ``clock`` of ``rosgraph_msgs/Clock`` (after the 4-byte
+    little-endian CDR encapsulation header, aligned as it is)."""
+    sec, nanosec = _STAMP.unpack_from(data, 4)
+    return sec * 1_000_000_000 + nanosec
 
 
 def normalize_msgtype(msgtype: str) -> str:
@@ -47,11 +75,22 @@ def normalize_msgtype(msgtype: str) -> str:
 
 @dataclass(frozen=True)
 class _Slot:
-    """What the writing side needs of an inbox's topic."""
+    """What the writing side needs of a topic."""
 
     topic: str
     account: TopicAccount
     sequence_of: Callable[[bytes], int] | None
+    plant_stamp_of: Callable[[bytes | memoryview], int] | None = None
+
+
+@dataclass(frozen=True)
+class _Deferred:
+    """A topic whose channel is written with its first message (its publishers' QoS known by then)."""
+
+    msgtype: str
+    msgdef: str
+    type_hash: str
+    offered_qos_of: Callable[[], Sequence[Qos]]
 
 
 @dataclass(frozen=True)
@@ -77,6 +116,9 @@ class BagRecorder:
         Chunking / flushing / compression.
     experiment : ExperimentMetadata, optional
         Stored at open as custom data ``maglev.experiment``.
+    log_time : {"receive", "plant"}
+        Which clock MCAP ``log_time`` is on (see the module docstring); ``"plant"`` keeps the
+        receive time as ``publish_time``.
     """
 
     def __init__(
@@ -86,8 +128,16 @@ class BagRecorder:
         typestore: Typestore | None = None,
         options: WriterOptions | None = None,
         experiment: ExperimentMetadata | None = None,
+        log_time: LogTime = "receive",
     ) -> None:
+        if log_time not in ("plant", "receive"):
+            raise ValueError(f"log_time: must be 'plant' or 'receive', not {log_time!r}")
         self._writer = BagWriter(path, options)
+        self.log_time: LogTime = log_time
+        self._plant_ns: int | None = None  # latest plant time recorded (log_time "plant")
+        self._early: list[tuple[_Slot, bytes | memoryview, int, int | None]] = []  # before the first plant time
+        self._slots: dict[str, _Slot] = {}
+        self._deferred: dict[str, _Deferred] = {}
         self._store = typestore
         self._experiment = experiment
         self._accounts: dict[str, TopicAccount] = {}
@@ -107,6 +157,8 @@ class BagRecorder:
         if self._store is None:
             self._store = maglev_typestore()
         self._writer.open()
+        if self.log_time == "receive":
+            self._writer.set_custom_data(KEY_LOG_TIME, "receive")
         if self._experiment is not None:
             self.set_experiment(self._experiment)
         return self
@@ -140,23 +192,38 @@ class BagRecorder:
         msgtype: str,
         *,
         offered_qos_profiles: Sequence[Qos] = (),
+        offered_qos_of: Callable[[], Sequence[Qos]] | None = None,
+        plant_stamp_of: Callable[[bytes | memoryview], int] | None = None,
         msgdef: str | None = None,
         type_hash: str | None = None,
     ) -> None:
         """Register a topic before its first message (to record its QoS; otherwise optional).
 
+        ``offered_qos_of``: asked for the publishers' QoS when the topic's first message is written
+        (or at close if none came), and the channel written then; otherwise the channel is written
+        now with ``offered_qos_profiles``. ``plant_stamp_of``: reads the plant time (ns) from a
+        message's bytes (log time ``"plant"``: the message logs at it, e.g. :func:`leading_stamp_ns`).
         ``msgdef``/``type_hash`` override the typestore for types it does not know.
         """
         mtype = normalize_msgtype(msgtype)
-        if self._writer.has_topic(topic):
+        if topic in self._slots:
             return
         if msgdef is None or type_hash is None:
             assert self._store is not None, "open() first"
             msgdef, type_hash = message_definition(self._store, mtype)
-        self._writer.add_topic(
-            topic, mtype, msgdef=msgdef, type_hash=type_hash, offered_qos_profiles=offered_qos_profiles
-        )
-        self._accounts.setdefault(topic, TopicAccount())
+        if offered_qos_of is None:
+            self._writer.add_topic(
+                topic, mtype, msgdef=msgdef, type_hash=type_hash, offered_qos_profiles=offered_qos_profiles
+            )
+        else:
+            self._deferred[topic] = _Deferred(mtype, msgdef, type_hash, offered_qos_of)
+        account = self._accounts.setdefault(topic, TopicAccount())
+        self._slots[topic] = _Slot(topic, account, None, plant_stamp_of)
+
+    def _register_deferred(self, topic: str) -> None:
+        d = self._deferred.pop(topic)
+        self._writer.add_topic(topic, d.msgtype, msgdef=d.msgdef, type_hash=d.type_hash,
+                               offered_qos_profiles=tuple(d.offered_qos_of()))
 
     def receive(
         self,
@@ -170,9 +237,9 @@ class BagRecorder:
         with self._lock:
             self._require_recording()
             self._write_queued()  # what the inboxes hold came first
-            if not self._writer.has_topic(topic):
+            if topic not in self._slots:
                 self.add_topic(topic, msgtype)
-            self._write_one(self._accounts[topic], topic, data, receive_time_ns, sequence)
+            self._write_one(self._slots[topic], data, receive_time_ns, sequence)
 
     def inbox(
         self, topic: str, msgtype: str, *, sequence_of: Callable[[bytes], int] | None = None
@@ -188,7 +255,7 @@ class BagRecorder:
         ``sequence_of`` reads the publisher's sequence from the bytes (``None``: not known).
         """
         self.add_topic(topic, msgtype)
-        slot = _Slot(topic, self._accounts[topic], sequence_of)
+        slot = _Slot(topic, self._accounts[topic], sequence_of, self._slots[topic].plant_stamp_of)
         queued, now, write = self._queued, time.time_ns, self._write_queued
 
         def listener(data: bytes) -> None:
@@ -217,13 +284,59 @@ class BagRecorder:
                         sequence = slot.sequence_of(data)
                     except ValueError:  # a malformed message is recorded as it came, its sequence unknown
                         pass
-                self._write_one(slot.account, slot.topic, data, receive_time_ns, sequence)
+                self._write_one(slot, data, receive_time_ns, sequence)
 
-    def _write_one(
-        self, account: TopicAccount, topic: str, data: bytes | memoryview, receive_time_ns: int, sequence: int | None
+    def _write_one(self, slot: _Slot, data: bytes | memoryview, receive_time_ns: int, sequence: int | None) -> None:
+        if self.log_time == "receive":
+            self._write_at(slot, data, receive_time_ns, receive_time_ns, sequence)
+            return
+        log_time_ns: int | None
+        if slot.plant_stamp_of is not None:
+            try:
+                log_time_ns = slot.plant_stamp_of(data)
+            except (ValueError, struct.error):  # a malformed message logs at the latest plant time
+                log_time_ns = self._plant_ns
+            else:
+                self._plant_time_heard(log_time_ns)
+        else:
+            log_time_ns = self._plant_ns
+        if log_time_ns is None:
+            self._hold_early(slot, data, receive_time_ns, sequence)
+        else:
+            self._write_at(slot, data, log_time_ns, receive_time_ns, sequence)
+
+    def _plant_time_heard(self, plant_ns: int) -> None:
+        if self._plant_ns is None:
+            self._plant_ns = plant_ns
+            self._writer.set_custom_data(KEY_LOG_TIME, "plant")
+            early, self._early = self._early, []
+            for slot, data, receive_time_ns, sequence in early:
+                self._write_at(slot, data, plant_ns, receive_time_ns, sequence)
+        elif plant_ns > self._plant_ns:
+            self._plant_ns = plant_ns
+
+    def _hold_early(self, slot: _Slot, data: bytes | memoryview, receive_time_ns: int, sequence: int | None) -> None:
+        self._early.append((slot, data, receive_time_ns, sequence))
+        if len(self._early) >= EARLY_LIMIT:
+            self._fall_back_to_receive_time()
+
+    def _fall_back_to_receive_time(self) -> None:
+        """No plant time came: the bag logs receive time throughout (one clock per bag)."""
+        self.log_time = "receive"
+        self._writer.set_custom_data(KEY_LOG_TIME, "receive")
+        early, self._early = self._early, []
+        for slot, data, receive_time_ns, sequence in early:
+            self._write_at(slot, data, receive_time_ns, receive_time_ns, sequence)
+
+    def _write_at(
+        self, slot: _Slot, data: bytes | memoryview, log_time_ns: int, receive_time_ns: int, sequence: int | None
     ) -> None:
+        account, topic = slot.account, slot.topic
+        if self._deferred and topic in self._deferred:
+            self._register_deferred(topic)
         account.note(sequence)
-        self._writer.write(topic, data, receive_time_ns, sequence=0 if sequence is None else sequence)
+        self._writer.write(topic, data, log_time_ns, publish_time_ns=receive_time_ns,
+                           sequence=0 if sequence is None else sequence)
         account.written += 1
         if self._writer.flush_count != self._flushes_seen:  # a chunk just became durable: so does the tally
             self._flushes_seen = self._writer.flush_count
@@ -248,6 +361,10 @@ class BagRecorder:
             if self._report is not None:
                 return self._report
             self._write_queued()
+            if self._early:  # no plant time in the whole recording
+                self._fall_back_to_receive_time()
+            for topic in list(self._deferred):  # subscribed, never heard: listed with its publishers' QoS
+                self._register_deferred(topic)
             self._writer.set_custom_data(KEY_ACCOUNTING, accounting_to_json(self._accounts))
             info = self._writer.close()
             bag_counts = {

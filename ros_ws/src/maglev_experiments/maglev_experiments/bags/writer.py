@@ -36,7 +36,8 @@ class WriterOptions:
     chunk_size_bytes : int
         Close the current chunk (and flush) once its records exceed this many bytes.
     flush_period_ns : int
-        Also close and flush once this much message time (ns) passed since the last flush; 0 disables.
+        Also close and flush once this much publish (receive) time, ns, passed since the last flush
+        (log time when no publish time is given); 0 disables.
     compression : {"none", "zstd", "lz4"}
         Chunk compression.
     fsync : bool
@@ -169,21 +170,18 @@ class BagWriter:
         except KeyError:
             raise ValueError(f"topic: {topic!r} was not registered with add_topic") from None
         log_time_ns = int(log_time_ns)
-        mcap.add_message(
-            channel_id,
-            log_time_ns,
-            data,
-            log_time_ns if publish_time_ns is None else int(publish_time_ns),
-            int(sequence) & 0xFFFFFFFF,
-        )
+        # (the flush period runs on publish time: a crash loses at most that much wall time of a
+        # recording whose log time is the plant's, however fast the plant runs)
+        publish_ns = log_time_ns if publish_time_ns is None else int(publish_time_ns)
+        mcap.add_message(channel_id, log_time_ns, data, publish_ns, int(sequence) & 0xFFFFFFFF)
         last = self._last_flush_ns
         if last is None:
-            self._last_flush_ns = log_time_ns
+            self._last_flush_ns = publish_ns
         elif mcap.chunk_bytes >= self._chunk_limit or (
-            self._period_ns and log_time_ns - last >= self._period_ns
+            self._period_ns and publish_ns - last >= self._period_ns
         ):
             self.flush()
-            self._last_flush_ns = log_time_ns
+            self._last_flush_ns = publish_ns
 
     def set_custom_data(self, key: str, value: str) -> None:
         """Set a rosbag2 ``custom_data`` entry (also written to the MCAP file at once)."""

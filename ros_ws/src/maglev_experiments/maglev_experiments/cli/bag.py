@@ -1,10 +1,12 @@
-"""``maglev bag info|analyze|repair``: typed command functions, then their argparse front."""
+"""``maglev bag info|analyze|repair|play``: typed command functions, then their argparse front.
+
+``play`` lives in :mod:`maglev_experiments.cli.bag_play` (the one that needs ROS).
+"""
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
-import sys
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -18,16 +20,18 @@ from maglev_experiments.analysis.transient import TransientOptions
 from maglev_experiments.bags.errors import BagError
 from maglev_experiments.bags.info import bag_info
 from maglev_experiments.bags.repair import repair_bag
+from maglev_experiments.cli.bag_play import add_play_parser
 from maglev_experiments.cli.commands import help_of
 from maglev_experiments.cli.common import (
     CliError,
-    ProgressLine,
     bag_directory,
     count,
     emit,
     output_directory,
+    progress_option,
     real,
 )
+from maglev_experiments.progress import ProgressLine, progress_enabled
 from maglev_experiments.protocols import HarmonicProtocol
 
 
@@ -45,7 +49,7 @@ def analyze_command(
     show_progress: bool = False,
 ) -> dict[str, Any]:
     """``maglev bag analyze DIR``: the analysis dict, plus ``files`` written (PNG/CSV/JSON)."""
-    line = ProgressLine() if show_progress else None
+    line = ProgressLine(enabled=True) if show_progress else None
     prog = line.update if line is not None else None
     try:
         analysis = analyze_bag(path, options=options, progress=prog)
@@ -175,7 +179,7 @@ def _run_analyze(args: argparse.Namespace) -> int:
         options=options,
         plots_dir=args.plots,
         tables_dir=args.tables,
-        show_progress=sys.stderr.isatty() or args.progress,
+        show_progress=progress_enabled(),
     )
     emit(result, args.json, analyze_text)
     return 0
@@ -187,7 +191,7 @@ def _run_repair(args: argparse.Namespace) -> int:
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
-    """Register ``bag info|analyze|repair`` (each sets ``handler``)."""
+    """Register ``bag info|analyze|repair|play`` (each sets ``handler``)."""
     bag = subparsers.add_parser("bag", help=help_of("bag"))
     sub = bag.add_subparsers(dest="bag_command", metavar="SUBCOMMAND", required=True)
 
@@ -224,9 +228,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "--tail-s", type=real("s", gt=0), default=TransientOptions.tail_s,
         help=f"steady-state tail length, s (default {TransientOptions.tail_s:g})",
     )
-    an.add_argument(
-        "--progress", action="store_true", help="show progress on stderr even when not a terminal"
-    )
+    progress_option(an)
     an.set_defaults(handler=_run_analyze)
 
     rep = sub.add_parser("repair", help="rebuild the MCAP summary and metadata.yaml of a crashed recording")
@@ -234,6 +236,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     rep.add_argument("--force", action="store_true", help="rewrite even an intact bag")
     rep.add_argument("--json", action="store_true", help="print JSON")
     rep.set_defaults(handler=_run_repair)
+
+    add_play_parser(sub)
 
 
 __all__ = ["add_parser", "analyze_command", "harmonic_shortfall", "info_command", "repair_command"]

@@ -60,6 +60,7 @@ from maglev_plant.graph_contract import (
 from maglev_plant.rig_claim import Claim
 from maglev_plant.rig_claim_ros import ClaimWatcher
 from maglev_plant.ros_spin import run_node_process
+from maglev_plant.steady_timer import steady_timer
 from maglev_plant.wire_index import sample_index_of
 
 if TYPE_CHECKING:
@@ -119,7 +120,8 @@ class ExperimentNode(Node):
         self.hold_when_idle = d(
             "hold_when_idle", False, "Do not answer gap samples while no goal runs (holds a lock-step plant)"
         )
-        self.feedback_period_s = d("feedback_period_s", 0.1, "Wall time between action feedback messages, s")
+        self.feedback_period_s = d("feedback_period_s", 0.1, "Time between action feedback messages, s (plant "
+                                   "time with use_sim_time, else wall time)")
         self.rig_timeout_s = d("rig_timeout_s", 10.0, "Wait this long for the plant/controller services, s")
         self.channel = d("channel", 0, "Gap sensor whose sample drives the analysis (0 = first)")
         self.peer_timeout_s = d("peer_timeout_s", 3.0, "A running goal aborts when the plant is silent this long, s")
@@ -144,7 +146,7 @@ class ExperimentNode(Node):
         self.goals = GoalServer(self)
         self._last_gap_s = time.monotonic()
         self.claims = ClaimWatcher(self, self._on_second_plant)
-        self.create_timer(WATCH_PERIOD_S, self._watch_plant)
+        steady_timer(self, WATCH_PERIOD_S, self._watch_plant)  # (a liveness check: never on /clock)
 
     def _declare(self, name: str, default: Any, description: str) -> Any:
         return self.declare_parameter(name, default, ParameterDescriptor(description=description)).value

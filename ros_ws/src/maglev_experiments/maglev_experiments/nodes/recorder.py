@@ -11,7 +11,18 @@ parameters, model and parameter set, controller and gains, rate, software versio
 
 Topics: the graph's (``GRAPH_TOPICS``, subscribed at start so nothing published after matching is
 missed) plus whatever discovery finds every ``discovery_period_s`` (hidden ``_``-topics and types
-the typestore does not know are skipped). QoS: reliable, ``depth`` deep.
+the typestore does not know are skipped). QoS: reliable, ``depth`` deep. Each topic's channel
+is written with its first message, with the QoS its publishers offer then
+(``get_publishers_info_by_topic``, as rosbag2 records them: DDS discovery carries reliability,
+durability, deadline, lifespan and liveliness, not history and depth, which read ``unknown``/0).
+
+Time (parameter ``log_time``, default ``plant``): MCAP ``log_time`` is plant time, read from the
+bytes (the stamp of a message the plant stamps: per-sample data, plant events, ``/clock``; else the
+latest such stamp; :mod:`maglev_experiments.bags.recorder`), ``publish_time`` the wall-clock receive
+time. Not the node clock with ``use_sim_time``: that needs a DDS ``/clock`` subscription into Python
+(a callback per sample, on the graph's hot path) and lags the samples taken in-process. ``wall``:
+log time = receive time (a graph without a plant). The node's own timer (discovery) runs on the
+steady clock whatever ``use_sim_time`` says (:mod:`maglev_plant.steady_timer`).
 
 In the rig's own process (``local_delivery``, default on) a per-sample topic that a node of this
 process publishes is taken from its publisher, inside the publishing call
@@ -40,17 +51,51 @@ from typing import Any
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 
 from maglev_experiments.bags import BagRecorder, ExperimentMetadata, RecordingReport, SweepStep, WriterOptions
+from maglev_experiments.bags.recorder import LogTime, leading_stamp_ns
 from maglev_experiments.bags.typestore import maglev_typestore
-from maglev_plant.graph_contract import EXPERIMENT_INFO, EXPERIMENT_SWEEP_STEP, PER_SAMPLE_TYPES, RECORDED_TOPICS
+from maglev_plant.graph_contract import (
+    CLOCK,
+    EXPERIMENT_INFO,
+    EXPERIMENT_SWEEP_STEP,
+    PER_SAMPLE_TYPES,
+    PLANT_EVENTS,
+    RECORDED_TOPICS,
+)
 from maglev_plant.local_delivery import Echoes, LocalDelivery, local_delivery
 from maglev_plant.ros_spin import run_node_process
+from maglev_plant.steady_timer import steady_timer
 from maglev_plant.wire import msgtype_of
 from maglev_plant.wire_index import sample_index_of
 
 #: The graph's topics a recorder subscribes at start (relative names resolve in its namespace).
 GRAPH_TOPICS: dict[str, type] = {t.name: t.msg_type for t in RECORDED_TOPICS}
+#: Types whose leading stamp is plant time (the plant stamps them: per-sample data, events, /clock).
+PLANT_STAMPED_TYPES: frozenset[str] = PER_SAMPLE_TYPES | {PLANT_EVENTS.msgtype, CLOCK.msgtype}
+#: What the recorder's ``log_time`` parameter takes -> :class:`BagRecorder`'s ``log_time``.
+LOG_TIME_CLOCKS: dict[str, LogTime] = {"plant": "plant", "wall": "receive"}
+
+
+def _qos_time(duration: Any) -> QosTime:
+    ns = int(duration.nanoseconds)
+    return QosTime(ns // 1_000_000_000, ns % 1_000_000_000)
+
+
+def bag_qos(profile: Any) -> Qos:
+    """An rclpy ``QoSProfile`` (as discovery reports it) in rosbag2's form (rmw's enum values)."""
+    return Qos(
+        QosHistory(int(profile.history.value)),
+        int(profile.depth),
+        QosReliability(int(profile.reliability.value)),
+        QosDurability(int(profile.durability.value)),
+        _qos_time(profile.deadline),
+        _qos_time(profile.lifespan),
+        QosLiveliness(int(profile.liveliness.value)),
+        _qos_time(profile.liveliness_lease_duration),
+        bool(profile.avoid_ros_namespace_conventions),
+    )
 
 
 def message_class(msgtype: str) -> type:
@@ -89,7 +134,7 @@ class RecorderNode(Node):
     Parameters (ROS): ``bag_dir``, ``graph_topics`` (subscribe ``GRAPH_TOPICS`` at start),
     ``discover``, ``discovery_period_s`` (also how often it logs "recording <topic>" for each topic
     heard for the first time), ``exclude`` (topic names), ``depth``,
-    ``chunk_size_bytes``, ``flush_period_s``, ``local_delivery``.
+    ``chunk_size_bytes``, ``flush_period_s``, ``local_delivery``, ``log_time`` (``plant``/``wall``).
     """
 
     def __init__(
@@ -111,14 +156,19 @@ class RecorderNode(Node):
                                 "from their publishers, not through DDS (a recorder in the rig's process)")
         self._local = local_delivery(self.context)
         self._topic_class: dict[str, tuple[type, Callable[[bytes], None]]] = {}  # topic -> (class, callback)
+        log_time = d("log_time", "plant", "Clock of the bag's log times: plant (plant time; receive time "
+                     "kept as publish time) or wall (receive time)")
         if not path:
             raise ValueError("bag_dir: the recorder needs a bag directory (parameter bag_dir)")
+        if log_time not in LOG_TIME_CLOCKS:
+            raise ValueError(f"log_time: must be 'plant' or 'wall', not {log_time!r}")
         options = WriterOptions(chunk_size_bytes=int(chunk), flush_period_ns=round(flush * 1e9))
         self.store = maglev_typestore()
         self.recorder: BagRecorder | None = None  # None until the bag is open (a failed open leaves it so)
         self.report: RecordingReport | None = None
         self.subscriptions_by_topic: dict[str, Any] = {}
-        self.recorder = BagRecorder(path, typestore=self.store, options=options).open()
+        self.recorder = BagRecorder(path, typestore=self.store, options=options,
+                                    log_time=LOG_TIME_CLOCKS[log_time]).open()
         self.skipped: dict[str, str] = {}
         self._goals: list[dict[str, Any]] = []  # every experiment recorded into this bag, in order
         self._info_topic = self.resolve_topic_name(EXPERIMENT_INFO.name)
@@ -129,7 +179,7 @@ class RecorderNode(Node):
             for topic, cls in GRAPH_TOPICS.items():
                 self.subscribe(self.resolve_topic_name(topic), msgtype_of(cls), cls)
         self._heard: set[str] = set()  # topics whose first message was logged
-        self.create_timer(period, self._on_period)
+        steady_timer(self, period, self._on_period)
 
     def _declare(self, name: str, default: Any, description: str) -> Any:
         return self.declare_parameter(name, default, ParameterDescriptor(description=description)).value
@@ -154,7 +204,8 @@ class RecorderNode(Node):
             self.skipped[topic] = f"type {msgtype} is not in the typestore"
             return False
         cls = msg_class or message_class(msgtype)
-        self._bag.add_topic(topic, msgtype)
+        self._bag.add_topic(topic, msgtype, offered_qos_of=lambda: self.offered_qos(topic),
+                            plant_stamp_of=leading_stamp_ns if msgtype in PLANT_STAMPED_TYPES else None)
         record = self._callback(topic, msgtype)
         self._topic_class[topic] = (cls, record)
         if self.local_delivery and self._local.publishes_here(topic):
@@ -162,6 +213,10 @@ class RecorderNode(Node):
         else:
             self.subscriptions_by_topic[topic] = self._dds_subscription(cls, topic, record)
         return True
+
+    def offered_qos(self, topic: str) -> list[Qos]:
+        """The QoS each publisher of ``topic`` offers, as discovery reports it (one entry each)."""
+        return [bag_qos(info.qos_profile) for info in self.get_publishers_info_by_topic(topic)]
 
     def _published_elsewhere(self, topic: str) -> bool:
         """Whether discovery sees a node outside this process's local delivery publishing ``topic``."""
