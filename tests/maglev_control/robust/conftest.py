@@ -19,8 +19,15 @@ def structured_problem():
 
 
 @pytest.fixture(scope="session")
-def additive_dk(additive_problem):
-    return dk_iteration(additive_problem)
+def additive_dk_calls():
+    """What ``additive_dk``'s callback saw: ``(record, max_iter)`` per iteration."""
+    return []
+
+
+@pytest.fixture(scope="session")
+def additive_dk(additive_problem, additive_dk_calls):
+    return dk_iteration(additive_problem,
+                        callback=lambda record, max_iter: additive_dk_calls.append((record, max_iter)))
 
 
 @pytest.fixture(scope="session")

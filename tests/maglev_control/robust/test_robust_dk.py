@@ -8,6 +8,11 @@ import pytest
 from maglev_control.robust import DKOptions, OptionError, analyze, crossover_frequency, reduce_controller
 
 
+def test_callback_sees_each_iteration_as_it_is_made(additive_dk, additive_dk_calls):
+    assert [record for record, _ in additive_dk_calls] == list(additive_dk.history)
+    assert {max_iter for _, max_iter in additive_dk_calls} == {DKOptions().max_iter}
+
+
 def test_additive_design_meets_robust_performance(additive_problem, additive_dk):
     res = additive_dk
     assert res.success and res.controller is not None

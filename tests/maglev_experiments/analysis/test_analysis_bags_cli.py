@@ -71,6 +71,17 @@ def test_cli_analyze_json_matches_the_issue_schema(sweep_bag, capsys, tmp_path):
     assert (tmp_path / "t" / "steps.csv").read_text().count("\n") == 2 * FREQS.size + 1
 
 
+def test_json_keeps_stderr_quiet_unless_progress_is_asked(sweep_bag, capsys):
+    from maglev_experiments.cli.main import main
+
+    assert main(["bag", "analyze", str(sweep_bag), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) and capsys.readouterr().err == ""
+    assert main(["bag", "analyze", str(sweep_bag), "--json", "--progress"]) == 0
+    captured = capsys.readouterr()
+    assert json.loads(captured.out)["steps"]  # stdout stays pure JSON
+    assert "read gap |" in captured.err and "100.0 %" in captured.err
+
+
 def test_harmonic_period2_bag_with_plots(tmp_path, capsys):
     """Inoue Fig. 8(b) at 6.87 Hz: w/2, 3w/2, 5w/2 lines beside const, w, 2w; period 2."""
     f = 6.87

@@ -12,8 +12,8 @@ from types import SimpleNamespace
 import pytest
 from cli_error_helpers import check
 
-from maglev_experiments.cli.common import MIN_ETA_WALL_S, ProgressLine
 from maglev_experiments.cli.experiment import ExperimentProgress, harmonic_shortfall, run_summary
+from maglev_experiments.progress import MIN_ETA_WALL_S, ProgressLine
 from maglev_experiments.protocols import HarmonicProtocol, SweepProtocol
 
 H = ["--param", "freq_hz=25", "--param", "n_periods=10"]
@@ -97,7 +97,7 @@ def _feedback(progress: float, freq_hz: float = 25.0, sweep_step: int = 0) -> Si
 
 def test_progress_shows_no_eta_until_the_rate_is_measured():
     clock, stream = _Clock(), io.StringIO()
-    line = ProgressLine(stream, clock=clock, min_interval_s=0.0)
+    line = ProgressLine(stream, enabled=True, clock=clock, min_interval_s=0.0)
     show = ExperimentProgress([HarmonicProtocol(freq_hz=25.0, n_periods=5)], line)
     clock.now += 2.4  # bringing the graph up: the first update comes late and must not make an ETA
     show(0, _feedback(0.05))
@@ -105,11 +105,12 @@ def test_progress_shows_no_eta_until_the_rate_is_measured():
     show(0, _feedback(0.5))
     assert "ETA" not in stream.getvalue()  # 0.05 s of measured rate is no estimate
     assert "step" not in stream.getvalue()  # a harmonic has no sweep steps
-    clock.now += MIN_ETA_WALL_S
+    clock.now += 20 * MIN_ETA_WALL_S
     show(0, _feedback(0.9))
     last = stream.getvalue().rsplit("\r", 1)[-1]
-    eta = float(last.split("ETA ")[1].split(" s")[0])
-    assert eta == pytest.approx(0.1 * (MIN_ETA_WALL_S + 0.05) / 0.85, abs=0.05)
+    minutes, seconds = last.split("ETA ")[1].split()[0].split(":")
+    # the mean rate since the first update: 0.85 of the work in 20.05 s leaves 0.1 of it
+    assert 60 * int(minutes) + int(seconds) == pytest.approx(0.1 * (20 * MIN_ETA_WALL_S + 0.05) / 0.85, abs=1.0)
     show(0, _feedback(1.0, freq_hz=0.0))  # after the forcing: no "0.000 Hz"
     assert "0.000 Hz" not in stream.getvalue()
 
@@ -117,14 +118,14 @@ def test_progress_shows_no_eta_until_the_rate_is_measured():
 def test_progress_ends_with_what_ran():
     stream = io.StringIO()
     protocols = [HarmonicProtocol(freq_hz=25.0, n_periods=5)]
-    show = ExperimentProgress(protocols, ProgressLine(stream, clock=_Clock()))
+    show = ExperimentProgress(protocols, ProgressLine(stream, enabled=True, clock=_Clock()))
     show(0, _feedback(0.5))
     goal = SimpleNamespace(samples=200, wall_s=0.12, summary={"rate_hz": 1000.0})
     session = SimpleNamespace(success=True, message="", samples=200, wall_s=2.5, goals=[goal])
     show.finish(session)
-    final = stream.getvalue().rsplit("\r", 1)[-1]
+    final = stream.getvalue().splitlines()[-1]  # on a line of its own, below the bar as it stood
     assert final.startswith("harmonic 25 Hz, 5 periods: done; 200 samples (0.2 s of plant time)")
-    assert final.endswith("\n") and "Hz 0." not in final
+    assert stream.getvalue().endswith(final + "\n") and "Hz 0." not in final
     failed = SimpleNamespace(success=False, message="plant CONTACT\nat 0.1 s", samples=100, wall_s=1.0, goals=[goal])
     assert "stopped: plant CONTACT; at 0.1 s" in run_summary(failed, protocols)
 
@@ -133,5 +134,6 @@ def test_sweep_progress_names_its_step():
     stream = io.StringIO()
     sweep = SweepProtocol(from_hz=15.0, to_hz=14.0, step_hz=-0.5, direction="down", settle_periods=1,
                           measure_periods=1)
-    ExperimentProgress([sweep], ProgressLine(stream, clock=_Clock()))(0, _feedback(0.4, 14.5, sweep_step=1))
+    show = ExperimentProgress([sweep], ProgressLine(stream, enabled=True, clock=_Clock()))
+    show(0, _feedback(0.4, 14.5, sweep_step=1))
     assert "sweep step 2/3 14.500 Hz" in stream.getvalue()

@@ -87,7 +87,11 @@ ZETA_D = 0.01
 @pytest.mark.parametrize("k3", [-10.0, 10.0])
 def test_duffing_fold_matches_harmonic_balance(k3: float) -> None:
     system = duffing(k3=k3, zeta=ZETA_D, f0_n=0.5)
-    curve = response_curve(system, 0.7, 1.3, max_period=1, continuation=ContinuationOptions(param_scale=0.1))
+    seen: list[tuple[int, float]] = []
+    curve = response_curve(system, 0.7, 1.3, max_period=1, continuation=ContinuationOptions(param_scale=0.1),
+                           callback=lambda period, point: seen.append((period, point.lam)))
+    # progress: every point after each branch's start, in the order made
+    assert seen == [(b.period, p.lam) for b in curve.branches for p in b.points[1:]]
     folds = np.sort([b.freq_hz for b in curve.bifurcations if b.kind == "fold"])
     expected = _hb_folds(k3, 0.5)
     assert folds.size == 2 and expected.size == 2

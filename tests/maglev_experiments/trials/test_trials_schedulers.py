@@ -7,6 +7,7 @@ import os
 import pytest
 from trial_fixtures import hata_spec
 
+from maglev_experiments.progress import progress_policy
 from maglev_experiments.simulation.trials import (
     LocalPoolScheduler,
     SchedulerError,
@@ -54,11 +55,14 @@ def test_dask_local_cluster_gives_the_serial_results(serial) -> None:
     assert on_client.scheduler.startswith("dask(")
 
 
-def test_default_progress_bar_writes_to_stderr(capsys) -> None:
+def test_default_progress_bar_follows_the_policy(capsys) -> None:
     run_trials(hata_spec(), 2, scheduler="serial")
-    err = capsys.readouterr().err  # captured: not a terminal, so a line per tenth (here per trial)
-    assert err.startswith("[") and "] 2/2 ok 2 fail 0 " in err and "\r" not in err
-    assert err.endswith(" s\n") and err.count("\n") == 2
+    assert capsys.readouterr().err == ""  # captured stderr is no terminal: a log gets no bar
+    with progress_policy(True):  # what --progress sets
+        run_trials(hata_spec(), 2, scheduler="serial")
+    err = capsys.readouterr().err
+    assert err.startswith("\rtrials |") and err.endswith("\n") and err.count("\n") == 1
+    assert err.rstrip().endswith("100.0 %, 2/2 ok 2 fail 0")
 
 
 def test_unknown_scheduler_and_bad_arguments_raise() -> None:

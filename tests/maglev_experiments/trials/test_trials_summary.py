@@ -64,18 +64,3 @@ def test_json_and_csv(tmp_path) -> None:
     assert [r["failure"] for r in rows] == ["", "DROP", "", "", "NOT_SETTLED", "", "CONTACT"]
     assert float(rows[3]["settling_time_s"]) == 4.7 and rows[1]["settling_time_s"] == ""
     assert rows[0]["initial_gap_offset_0_m"] == "0.0"
-
-
-def test_progress_to_a_log_file_is_a_line_per_tenth() -> None:
-    import io
-    from types import SimpleNamespace
-
-    from maglev_experiments.simulation.trials import ProgressBar
-
-    log = io.StringIO()  # not a terminal: no carriage returns
-    bar = ProgressBar(stream=log)
-    for done in range(1, 41):
-        bar(done, 40, SimpleNamespace(success=done % 4 != 0))
-    lines = log.getvalue().splitlines()
-    assert len(lines) == 10 and "\r" not in log.getvalue()
-    assert lines[-1].startswith("[" + "#" * 30 + "] 40/40 ok 30 fail 10")

@@ -35,6 +35,7 @@ import numpy as np
 
 from maglev_control.robust.dk import (
     DKOptions,
+    IterationCallback,
     IterationRecord,
     SynthesisResult,
     block_orders,
@@ -266,7 +267,9 @@ def _mixed_bounds(problem: MuProblem, k: ct.StateSpace, w: np.ndarray, opts: MuO
     return mu_bounds(freqresp(problem.closed_loop(k), w), problem.structure, freq_rad_s=w, options=opts)
 
 
-def dgk_iteration(problem: MuProblem, options: DGKOptions | None = None) -> SynthesisResult:
+def dgk_iteration(
+    problem: MuProblem, options: DGKOptions | None = None, *, callback: IterationCallback | None = None
+) -> SynthesisResult:
     """mu-synthesis for mixed mu by D,G-K iteration, warm-started from D-K.
 
     Every step fits D and G to the mixed bound of the current controller, solves the
@@ -274,6 +277,7 @@ def dgk_iteration(problem: MuProblem, options: DGKOptions | None = None) -> Synt
     peak drops by ``improvement_tol``; otherwise it retries with G scaled by the next factor
     of ``g_steps``. ``history`` holds the accepted controllers' mixed peaks (``gamma`` is the
     achieved scaled H-infinity norm of that step); the message lists the G factors used.
+    ``callback(record, max_iter)`` sees the warm start's D-K records, then each accepted step's.
     """
     opts = options or DGKOptions()
     w = problem.freq_rad_s if opts.dk.freq_rad_s is None else np.asarray(opts.dk.freq_rad_s, dtype=float)
@@ -281,7 +285,7 @@ def dgk_iteration(problem: MuProblem, options: DGKOptions | None = None) -> Synt
     if opts.initial_controller is not None:
         k = as_ss(opts.initial_controller, "initial_controller")
     else:
-        warm = dk_iteration(problem, replace(opts.dk, max_iter=opts.warm_start_iter))
+        warm = dk_iteration(problem, replace(opts.dk, max_iter=opts.warm_start_iter), callback=callback)
         if not warm.success or warm.controller is None:
             return SynthesisResult(
                 False, f"D-K warm start failed: {warm.message}", None, np.inf, warm.history, None, (), "dgk"
@@ -341,6 +345,8 @@ def dgk_iteration(problem: MuProblem, options: DGKOptions | None = None) -> Synt
                 tuple(f.order for f in fits),
             )
         )
+        if callback is not None:
+            callback(history[-1], opts.max_iter)
     if steps:
         message += "; steps: " + ", ".join(steps)
     return SynthesisResult(True, message, k, bounds.upper_peak, tuple(history), bounds, (), "dgk")

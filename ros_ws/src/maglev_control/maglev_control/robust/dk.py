@@ -12,6 +12,7 @@ structure -- Hata's ``K_mu-mix`` -- while the H-infinity step still uses D only.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import control as ct
@@ -148,8 +149,15 @@ def inverse_biproper(d: ct.StateSpace) -> ct.StateSpace:
     return ct.ss(d.A - d.B @ d.C * dinv, d.B * dinv, -d.C * dinv, [[dinv]])
 
 
-def dk_iteration(problem: MuProblem, options: DKOptions | None = None) -> SynthesisResult:
-    """mu-synthesis by D-K iteration on ``problem`` (complex mu unless ``mixed_analysis``)."""
+#: ``callback(record, max_iter)`` after every iteration (progress of a long synthesis).
+IterationCallback = Callable[[IterationRecord, int], None]
+
+
+def dk_iteration(
+    problem: MuProblem, options: DKOptions | None = None, *, callback: IterationCallback | None = None
+) -> SynthesisResult:
+    """mu-synthesis by D-K iteration on ``problem`` (complex mu unless ``mixed_analysis``);
+    ``callback(record, max_iter)`` is called with each iteration's record as it is made."""
     opts = options or DKOptions()
     w = problem.freq_rad_s if opts.freq_rad_s is None else np.asarray(opts.freq_rad_s, dtype=float)
     struct = problem.structure if opts.mixed_analysis else problem.structure.complexified()
@@ -176,6 +184,8 @@ def dk_iteration(problem: MuProblem, options: DKOptions | None = None) -> Synthe
                 it, hres.gamma, peak, float(bounds.peak_freq_rad_s or 0.0), int(k.nstates), fit_orders
             )
         )
+        if callback is not None:
+            callback(history[-1], opts.max_iter)
         # The best controller is the lowest peak seen; the tolerance only decides when to stop (a
         # later step that improves by less than it is still the better controller: keeping the
         # earlier one made the result differ from the history's minimum by up to the tolerance).

@@ -16,7 +16,7 @@ from typing import Any, ClassVar
 from maglev_control.robust.analysis import analyze
 from maglev_control.robust.controller_file import save_controller_file
 from maglev_control.robust.dgk import DGKOptions, dgk_iteration
-from maglev_control.robust.dk import DKOptions, SynthesisResult, dk_iteration
+from maglev_control.robust.dk import DKOptions, IterationCallback, SynthesisResult, dk_iteration
 from maglev_control.robust.errors import UnknownNameError
 from maglev_control.robust.problems import MuProblem, get_problem
 from maglev_control.robust.reduce import reduce_controller
@@ -30,9 +30,10 @@ class SynthesisMethod(abc.ABC):
 
     @abc.abstractmethod
     def run(
-        self, problem: MuProblem, *, fit_order: int | None = None, max_iter: int | None = None
+        self, problem: MuProblem, *, fit_order: int | None = None, max_iter: int | None = None,
+        callback: IterationCallback | None = None,
     ) -> SynthesisResult:
-        """Design a controller for ``problem``."""
+        """Design a controller for ``problem``; ``callback(record, max_iter)`` after each iteration."""
 
 
 class DKMethod(SynthesisMethod):
@@ -41,12 +42,13 @@ class DKMethod(SynthesisMethod):
     mixed_analysis: ClassVar[bool] = False
 
     def run(
-        self, problem: MuProblem, *, fit_order: int | None = None, max_iter: int | None = None
+        self, problem: MuProblem, *, fit_order: int | None = None, max_iter: int | None = None,
+        callback: IterationCallback | None = None,
     ) -> SynthesisResult:
         opts = DKOptions(fit_order=fit_order, mixed_analysis=self.mixed_analysis)
         if max_iter is not None:
             opts = replace(opts, max_iter=max_iter)
-        return dk_iteration(problem, opts)
+        return dk_iteration(problem, opts, callback=callback)
 
 
 class DKMixedMethod(DKMethod):
@@ -60,12 +62,13 @@ class DGKMethod(SynthesisMethod):
     description = "D,G-K iteration for mixed mu, warm-started from D-K"
 
     def run(
-        self, problem: MuProblem, *, fit_order: int | None = None, max_iter: int | None = None
+        self, problem: MuProblem, *, fit_order: int | None = None, max_iter: int | None = None,
+        callback: IterationCallback | None = None,
     ) -> SynthesisResult:
         opts = DGKOptions(dk=DKOptions(fit_order=fit_order))
         if max_iter is not None:
             opts = replace(opts, max_iter=max_iter)
-        return dgk_iteration(problem, opts)
+        return dgk_iteration(problem, opts, callback=callback)
 
 
 _METHODS: dict[str, type[SynthesisMethod]] = {}
@@ -101,10 +104,11 @@ def design_controller_file(
     fit_order: int | None = None,
     reduce_to: int | None = None,
     max_iter: int | None = None,
+    callback: IterationCallback | None = None,
 ) -> dict[str, Any]:
-    """Design, (reduce,) analyse and save; returns a JSON-able summary."""
+    """Design, (reduce,) analyse and save; returns a JSON-able summary. ``callback``: see ``dk_iteration``."""
     prob = get_problem(problem) if isinstance(problem, str) else problem
-    res = get_method(method).run(prob, fit_order=fit_order, max_iter=max_iter)
+    res = get_method(method).run(prob, fit_order=fit_order, max_iter=max_iter, callback=callback)
     if not res.success or res.controller is None:
         return {"success": False, "message": res.message, "problem": prob.name, "method": method}
     k = res.controller

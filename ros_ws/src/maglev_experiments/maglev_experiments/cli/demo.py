@@ -29,16 +29,17 @@ from maglev_experiments.cli.commands import help_of
 from maglev_experiments.cli.common import (
     MAX_ROS_DOMAIN_ID,
     CliError,
-    ProgressLine,
     count,
     emit,
     load_plant,
     one_line,
     output_directory,
+    progress_option,
     real,
 )
 from maglev_experiments.cli.experiment import experiment_command
 from maglev_experiments.nodes.forcing import ForcingNode
+from maglev_experiments.progress import ProgressLine, progress_enabled
 from maglev_experiments.protocols import ImpulseProtocol
 from maglev_experiments.repro.inoue2004.demo_goals import DEMO_RATE_HZ, JUMP_RATIO, UNCLIPPED, sweep_goals
 from maglev_experiments.repro.inoue2004.paper import PAPER_PD_HZ
@@ -151,7 +152,7 @@ def impulse_demo(
         impulse=impulse_n_s, pulse_s=PULSE_S, at_s=IMPULSE_AT_S, count=2, period_s=half, duration_s=duration_s
     )
     options = GraphOptions(model=model, controller="pd", rate_hz=rate_hz, duration_s=duration_s)
-    line = ProgressLine() if show_progress else None
+    line = ProgressLine(enabled=True) if show_progress else None
     run = run_graph(
         options,
         switches=[Switch(half, "lqr")],
@@ -227,7 +228,7 @@ def _handle(args: argparse.Namespace) -> int:
         raise CliError(f"--model {args.model}: the sweep demo is Inoue's experiment on ball_inoue; "
                        "other models only with --impulse")
     os.environ["ROS_DOMAIN_ID"] = str(private_domain_id() if args.domain_id is None else args.domain_id)
-    show = not args.json and (args.progress or sys.stderr.isatty())
+    show = progress_enabled()
     if args.impulse:
         result = impulse_demo(
             args.model,
@@ -263,7 +264,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         default=None,
         help=f"sample rate, Hz (default {DEMO_RATE_HZ:g}; --impulse: 1000)",
     )
-    p.add_argument("--progress", action="store_true", help="progress bar even when stderr is not a terminal")
+    progress_option(p)
     p.add_argument(
         "--impulse",
         action="store_true",

@@ -22,7 +22,6 @@ from maglev_experiments.cli.bag import analyze_command, analyze_text
 from maglev_experiments.cli.commands import help_of
 from maglev_experiments.cli.common import (
     CliError,
-    ProgressLine,
     check_law_settings,
     check_ros_domain_id,
     emit,
@@ -31,9 +30,11 @@ from maglev_experiments.cli.common import (
     one_line,
     output_directory,
     parse_assignments,
+    progress_option,
     real,
     split_law_settings,
 )
+from maglev_experiments.progress import ProgressLine, progress_enabled
 from maglev_experiments.protocols import (
     HarmonicProtocol,
     Protocol,
@@ -124,7 +125,7 @@ class ExperimentProgress:
         self.protocols = list(protocols)
         self.durations_s = [p.total_duration_s for p in self.protocols]
         self.before_s = [sum(self.durations_s[:i]) for i in range(len(self.durations_s))]
-        self.line = line or ProgressLine()
+        self.line = line or ProgressLine(enabled=True)
 
     def __call__(self, index: int, feedback: Any) -> None:
         protocol = self.protocols[index]
@@ -291,7 +292,7 @@ def _handle(args: argparse.Namespace) -> int:
         analyze=not args.no_analysis,
         plots_dir=args.plots,
         jump_ratio=args.jump_ratio,
-        show_progress=not args.json and (args.progress or sys.stderr.isatty()),
+        show_progress=progress_enabled(),
     )
     emit(result, args.json, experiment_text)
     if not result["success"]:
@@ -351,7 +352,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         default=SweepOptions.jump_ratio,
         help=f"adjacent-step amplitude ratio (> 1) that counts as a jump (default {SweepOptions.jump_ratio:g})",
     )
-    p.add_argument("--progress", action="store_true", help="progress bar even when stderr is not a terminal")
+    progress_option(p)
     p.add_argument("--json", action="store_true", help="print JSON for scripts")
     p.set_defaults(handler=_handle)
 

@@ -25,6 +25,7 @@ from typing import NoReturn
 from maglev_experiments import __version__
 from maglev_experiments.cli.commands import COMMANDS
 from maglev_experiments.cli.common import CliError, one_line
+from maglev_experiments.progress import progress_policy
 from maglev_plant import process
 
 #: Bad input, reported as one line with exit status 2: these builtins, and the packages' error bases
@@ -201,7 +202,10 @@ def _main(argv: list[str]) -> int:
         if handler is None:
             parser.print_help(sys.stderr)
             return EXIT_USAGE
-        return int(handler(args) or 0)
+        # --json: a script reads stdout and stderr stays quiet; --progress draws bars even into a file
+        policy = True if getattr(args, "progress", False) else (False if as_json else None)
+        with progress_policy(policy):
+            return int(handler(args) or 0)
     except KeyboardInterrupt:
         report(command, "interrupted", as_json=as_json)
         return EXIT_INTERRUPTED

@@ -24,7 +24,16 @@ from typing import Any
 import numpy as np
 
 from maglev_experiments.cli.commands import help_of
-from maglev_experiments.cli.common import CliError, count, emit, input_file, output_directory, output_file
+from maglev_experiments.cli.common import (
+    CliError,
+    count,
+    emit,
+    input_file,
+    output_directory,
+    output_file,
+    progress_option,
+)
+from maglev_experiments.progress import ProgressLine, iteration_progress
 
 
 def mu_bounds_file(npz: Path, blocks: str) -> dict[str, Any]:
@@ -84,9 +93,9 @@ def mu_design(
     if not out.absolute().parent.is_dir():
         raise CliError(f"--out {out}: no directory {out.absolute().parent}")
 
-    res = design_controller_file(
-        problem, method, out, fit_order=order, reduce_to=reduce_to, max_iter=max_iter
-    )
+    with ProgressLine(unit="iterations") as line:
+        res = design_controller_file(problem, method, out, fit_order=order, reduce_to=reduce_to,
+                                     max_iter=max_iter, callback=iteration_progress(line, f"{method} {problem}"))
     if not res.get("success"):
         raise CliError(f"design of {problem} by {method} failed: {res.get('message')}")
     return res
@@ -222,6 +231,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                    help="bound on the synthesis iterations")
     d.add_argument("--out", required=True, type=output_file, help="controller file to write (.npz)")
     d.add_argument("--json", action="store_true")
+    progress_option(d)
     d.set_defaults(handler=_handle_design)
 
     a = sub.add_parser("analyze", help="robust stability / performance of a controller file")

@@ -23,6 +23,7 @@ from maglev_experiments.cli.common import (
     real,
     split_law_settings,
 )
+from maglev_experiments.progress import ProgressLine, continuation_progress
 from maglev_experiments.simulation.orbits import (
     DiagramOptions,
     LoopSpec,
@@ -88,7 +89,9 @@ def response_curve_command(
     spec: LoopSpec, freq_hz: tuple[float, float], period: int, plots: Path | None
 ) -> dict[str, Any]:
     """Branches (up to ``period``-T by period-doubling branch switching) and bifurcations over ``freq_hz``."""
-    curve = response_curve(build_loop(spec), *freq_hz, max_period=period)
+    with ProgressLine(unit="points") as line:
+        curve = response_curve(build_loop(spec), *freq_hz, max_period=period,
+                               callback=continuation_progress(line, "response curve"))
     out = curve.to_dict()
     if plots is not None:
         out["files"] = [
@@ -167,6 +170,7 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--rate", type=real("Hz", gt=0), default=1000.0,
                    help="controller sample rate, Hz (sampled form; default 1000)")
     p.add_argument("--json", action="store_true", help="print JSON for scripts")
+    common.progress_option(p)
 
 
 def _spec(args: argparse.Namespace) -> LoopSpec:

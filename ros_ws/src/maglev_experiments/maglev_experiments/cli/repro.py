@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from maglev_experiments.cli.commands import help_of
-from maglev_experiments.cli.common import CliError, count, emit, output_directory
+from maglev_experiments.cli.common import CliError, count, emit, output_directory, progress_option
 from maglev_experiments.cli.trials import scheduler_name
 from maglev_experiments.repro import PAPERS
 
@@ -62,6 +62,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("paper", choices=sorted(PAPERS), help="which paper")
     p.add_argument("--out", type=output_directory, default="out/repro", help="output directory (default out/repro)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    progress_option(p)
     p.add_argument("--no-flights", action="store_true",
                    help="hata1998: design and analysis only, without the plant-node flights (which take about 4 min)")
     p.add_argument("--trials", type=count(1, what="trials"), metavar="N",

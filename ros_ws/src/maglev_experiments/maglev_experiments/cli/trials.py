@@ -17,8 +17,10 @@ from maglev_experiments.cli.common import (
     load_plant,
     output_file,
     parse_assignments,
+    progress_option,
     real,
 )
+from maglev_experiments.progress import progress_enabled
 from maglev_experiments.simulation.trials import (
     ImpulseSpec,
     Randomisation,
@@ -147,7 +149,7 @@ def _run(args: argparse.Namespace) -> dict[str, Any]:
         rate_hz=args.rate_hz, n=args.n, noise_m=args.noise_m, offset_m=args.offset_m, jitter=args.jitter,
         resistance_drift=args.resistance_drift, resistance_field=args.resistance_field, seed=args.seed,
         scheduler=args.scheduler, workers=args.workers, csv=None if args.csv is None else Path(args.csv),
-        quiet=args.json,
+        quiet=not progress_enabled(),
         design_overrides=None if args.design_set is None else parse_assignments(args.design_set, option="--design-set"),
         bias=args.bias, success_criterion=args.success, start=args.start, rest_jitter_m=args.rest_jitter_m,
         design_params=args.design_params,
@@ -218,5 +220,6 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     r.add_argument("--workers", type=count(1, what="processes"), metavar="N",
                    help="processes of the local pool (count; default CPUs)")
     r.add_argument("--csv", type=output_file, metavar="FILE", help="write one row per trial to FILE")
-    r.add_argument("--json", action="store_true", help="print the result as JSON (and no progress bar)")
+    r.add_argument("--json", action="store_true", help="print the result as JSON (no progress bar unless --progress)")
+    progress_option(r)
     r.set_defaults(handler=_handle)

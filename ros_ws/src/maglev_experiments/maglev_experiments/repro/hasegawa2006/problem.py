@@ -37,7 +37,7 @@ from maglev_control.robust.problems import MuProblem, register_problem
 from maglev_control.robust.systems import freq_grid, freqresp
 
 if TYPE_CHECKING:
-    from maglev_control.robust.dk import SynthesisResult
+    from maglev_control.robust.dk import IterationCallback, SynthesisResult
 
 N_PAIRS = 5
 DESIGN_THICKNESS_M = 0.3e-3
@@ -289,12 +289,14 @@ def design_plate_mu(
     check_thickness_m: tuple[float, ...] = (0.3e-3, 0.18e-3),
     rate_hz: float = 1000.0,
     dk_result: SynthesisResult | None = None,
+    callback: IterationCallback | None = None,
 ) -> PlateMuDesign:
     """D-K (``max_iter`` iterations, the paper's 4), then the lowest balanced-truncation order that
     keeps the nominal loop stable, RS and RP mu peaks below 1 and the linear loops at
     ``check_thickness_m`` stable, continuous and sampled at ``rate_hz``; writes the controller
     file to ``path`` if given. ``dk_result``: a D-K result already run on this ``options``' problem
-    (``maglev_control.robust.dk.dk_iteration``), reduced instead of running D-K again."""
+    (``maglev_control.robust.dk.dk_iteration``), reduced instead of running D-K again; ``callback``:
+    D-K's, after each iteration."""
     from maglev_control.robust.analysis import analyze
     from maglev_control.robust.dk import DKOptions, dk_iteration
     from maglev_control.robust.reduce import reduce_controller
@@ -303,7 +305,7 @@ def design_plate_mu(
     prob = hasegawa_problem(opts)
     res = dk_result
     if res is None:
-        res = dk_iteration(prob, DKOptions(max_iter=max_iter, patience=max_iter))
+        res = dk_iteration(prob, DKOptions(max_iter=max_iter, patience=max_iter), callback=callback)
     if not res.success or res.controller is None:
         return PlateMuDesign(False, res.message, None, 0, 0, res.history, np.inf, np.inf, None)
     k = res.controller

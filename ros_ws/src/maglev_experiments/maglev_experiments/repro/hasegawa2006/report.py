@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from maglev_experiments.progress import ProgressLine, iteration_progress
 from maglev_experiments.repro.hasegawa2006 import cases as hc
 from maglev_experiments.repro.hasegawa2006 import problem as hz
 from maglev_experiments.repro.hasegawa2006 import study
@@ -27,7 +28,7 @@ from maglev_experiments.repro.hasegawa2006.effects import case_spec, effect_stud
 from maglev_experiments.repro.hasegawa2006.plots import plot_effects, plot_pair_pitch, plot_transients, plot_weights
 from maglev_experiments.repro.hasegawa2006.report_text import report_text
 from maglev_experiments.simulation.runner import design
-from maglev_experiments.simulation.trials import ImpulseSpec, Randomisation, get_scheduler, run_trials
+from maglev_experiments.simulation.trials import ImpulseSpec, ProgressBar, Randomisation, get_scheduler, run_trials
 from maglev_plant.models.plate_layout import SHIPPED_PAIR_PITCH_M
 
 __all__ = ["PAPER", "run"]
@@ -53,7 +54,9 @@ def _designs(out: Path, dk_iterations: int, rate_hz: float) -> tuple[dict[str, A
     path = out / "controllers" / "plate_mu.npz"
     path.parent.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
-    mu = hz.design_plate_mu(path, max_iter=dk_iterations, rate_hz=rate_hz)
+    with ProgressLine(unit="iterations") as line:
+        mu = hz.design_plate_mu(path, max_iter=dk_iterations, rate_hz=rate_hz,
+                                callback=iteration_progress(line, "D-K plate mu"))
     info: dict[str, Any] = {
         "success": mu.success, "message": mu.message, "full_order": mu.full_order, "order": mu.order,
         "rs_peak": mu.rs_peak, "rp_peak": mu.rp_peak, "design_s": time.perf_counter() - started,
@@ -210,7 +213,8 @@ def run(out_dir: str | Path, *, trials: int = 20, scheduler: Any = "local", work
         for case in cases.values():
             law, h = case["law"], case["thickness_m"]
             spec = case_spec(law, h, law_settings=law_settings[law], **spec_options)
-            ts = run_trials(spec, trials, scheduler=pool, progress=quiet)
+            bar = quiet or ProgressBar(f"trials {law} {h * 1e3:.2f} mm")
+            ts = run_trials(spec, trials, scheduler=pool, progress=bar)
             csv = ts.write_csv(out / f"trials_{law}_h{h * 1e3:.2f}mm.csv")
             drift = {ok: [abs(r.conditions.resistance_scale - 1.0) for r in ts.results if r.success is ok]
                      for ok in (True, False)}
@@ -222,7 +226,8 @@ def run(out_dir: str | Path, *, trials: int = 20, scheduler: Any = "local", work
                 "min_drift_failure": min(drift[False], default=None)}
         summary["cases"] = cases
         case_laws = {name: (c["law"], c["thickness_m"], law_settings[c["law"]]) for name, c in cases.items()}
-        summary["effects"] = _effects(case_laws, effect_trials, pool, quiet, spec_options)
+        summary["effects"] = _effects(case_laws, effect_trials, pool, quiet or ProgressBar("effects table"),
+                                      spec_options)
     summary["figures"]["effects"] = str(plot_effects(out / "effects.png", summary["effects"]))
     summary["rig_modes"] = _rig_modes(controllers)
     summary["single_modes"] = _single_modes(controllers)

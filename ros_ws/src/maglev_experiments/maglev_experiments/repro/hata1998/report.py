@@ -20,6 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from maglev_experiments.progress import ProgressLine, iteration_progress
+
 THESIS_GNOM = {"gain": -28.9, "poles": [-77.8, 77.8, -28.8]}  # eq. (5.6)
 
 
@@ -56,7 +58,8 @@ def _save(path: Path, problem: Any, k: Any, design: dict[str, Any]) -> str:
 def _design(problem: Any, method: str, **kw: Any) -> Any:
     from maglev_control.robust import get_method
 
-    res = get_method(method).run(problem, **kw)
+    with ProgressLine(unit="iterations") as line:
+        res = get_method(method).run(problem, callback=iteration_progress(line, f"{method} {problem.name}"), **kw)
     if not res.success or res.controller is None:
         raise RuntimeError(f"{method} on {problem.name} failed: {res.message}")
     return res
@@ -124,7 +127,9 @@ def run(out_dir: Path, *, flights: bool = True) -> dict[str, Any]:
     designs["K_mu_mix"] = (st, r.controller, r)
     timings["K_mu_mix"] = time.perf_counter() - t
     t = time.perf_counter()
-    r = dgk_iteration(st, DGKOptions(initial_controller=designs["K_mu"][1]))
+    with ProgressLine(unit="iterations") as line:
+        r = dgk_iteration(st, DGKOptions(initial_controller=designs["K_mu"][1]),
+                          callback=iteration_progress(line, f"dgk {st.name}"))
     designs["K_dgk"] = (st, r.controller, r)
     timings["K_dgk"] = time.perf_counter() - t
     t = time.perf_counter()

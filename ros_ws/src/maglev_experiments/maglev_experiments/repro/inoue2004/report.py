@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from maglev_experiments.progress import ProgressLine, continuation_progress
 from maglev_experiments.repro.inoue2004.paper import ALPHAS, F0_MAIN_N, F0_SUPER_N, F0S_N, PAPER_ALPHA_LIMIT, PARAMS
 from maglev_experiments.simulation.orbits import (
     Diagram,
@@ -148,6 +149,13 @@ def _fmt(c: list[tuple[float, float]]) -> str:
     return ", ".join(names.get(k, f"{k:g}w") for k, _ in c)
 
 
+def _curve(label: str, system: Any, freq_from_hz: float, freq_to_hz: float, **options: Any) -> Any:
+    """``response_curve`` with a progress bar (continuation points) named ``label``."""
+    with ProgressLine(unit="points") as line:
+        return response_curve(system, freq_from_hz, freq_to_hz, callback=continuation_progress(line, label),
+                              **options)
+
+
 def run(out_dir: str | Path) -> dict[str, Any]:
     """Compute Figs. 3-9 and write ``report.md``, ``report.json`` and the PNGs into ``out_dir``."""
     out = Path(out_dir)
@@ -156,7 +164,7 @@ def run(out_dir: str | Path) -> dict[str, Any]:
     rows: list[dict[str, Any]] = []
     main = _loop(F0_MAIN_N)
     # Fig. 3, 4, 5: main resonance at f0 = 0.98 N
-    fig3 = response_curve(main, 8.0, 16.0, max_period=4)
+    fig3 = _curve("Fig. 3", main, 8.0, 16.0, max_period=4)
     sweeps = [diagram(main, 8.0, 16.0, 0.05, DiagramOptions(d, 200, 8)) for d in ("up", "down")]
     t_only = replace(
         fig3,
@@ -196,7 +204,7 @@ def run(out_dir: str | Path) -> dict[str, Any]:
     )
     # Fig. 7, 8: superharmonic at f0 = 3.92 N
     sup = _loop(F0_SUPER_N)
-    fig7 = response_curve(sup, 5.0, 10.0, max_period=4)
+    fig7 = _curve("Fig. 7", sup, 5.0, 10.0, max_period=4)
     f_f = _bif(fig7, "period_doubling", 1, 6.9)
     f_g = _bif(fig7, "period_doubling", 2, 6.85)
     t7 = replace(
@@ -229,11 +237,13 @@ def run(out_dir: str | Path) -> dict[str, Any]:
     sampled = build_loop(LoopSpec("ball_inoue", PARAMS, "pd", {}, {}, F0_MAIN_N, "sampled", 1e-3))
     limit_sd = stability_limit(sampled, "current_lag_s", 0.005, 0.02, 16)
     curves9a = {
-        a: response_curve(main.with_value("current_lag_s", a), 8.0, 20.0, max_period=1) for a in ALPHAS
+        a: _curve(f"Fig. 9(a) alpha {a:g} s", main.with_value("current_lag_s", a), 8.0, 20.0, max_period=1)
+        for a in ALPHAS
     }
     _family(curves9a, out / "fig9a_alpha.png", "Fig. 9(a): alpha (s)", "alpha")
     a008 = _loop(F0_MAIN_N, current_lag_s=0.008)
-    curves9b = {f: response_curve(a008.with_value("f0_n", f), 4.0, 24.0, max_period=1) for f in F0S_N}
+    curves9b = {f: _curve(f"Fig. 9(b) f0 {f:g} N", a008.with_value("f0_n", f), 4.0, 24.0, max_period=1)
+                for f in F0S_N}
     _family(curves9b, out / "fig9b_f0.png", "Fig. 9(b): f0 (N), alpha = 0.008 s", "f0")
     peak9a = {
         a: max(p.amplitude_m for b in c.branches for p in b.points if p.stable) for a, c in curves9a.items()

@@ -146,6 +146,10 @@ StopTest = Callable[[BranchPoint], str | None]
 Locator = Callable[..., object]
 
 
+#: ``callback(period, point)``: the orbit period (in forcing periods) and the point just added.
+PointCallback = Callable[[int, BranchPoint], None]
+
+
 def continue_branch(
     problem: ShootingProblem,
     start: BranchPoint,
@@ -155,9 +159,11 @@ def continue_branch(
     stop: StopTest | None = None,
     locate: Locator | None = None,
     detect_from: int = 0,
+    callback: PointCallback | None = None,
 ) -> Branch:
     """Continue from the converged ``start`` (its tangent gives the direction) until the parameter leaves
     ``bounds``, ``max_points`` is reached, the step falls below ``ds_min`` or ``stop`` returns a reason.
+    ``callback(period, point)`` sees every point after ``start`` as it is added (progress of a long run).
 
     ``locate(problem, scaling, prev, ds, rank, options)`` is called when the number of unstable
     multipliers changes between two points (from point ``detect_from`` on) and returns a bifurcation.
@@ -165,6 +171,12 @@ def continue_branch(
     lo, hi = min(bounds), max(bounds)
     scaling = Scaling.of(problem, options)
     points = [start]
+
+    def add(point: BranchPoint) -> None:
+        points.append(point)
+        if callback is not None:
+            callback(problem.period, point)
+
     found: list[object] = []
     ds = options.ds
     message, success = "reached max_points", True
@@ -188,16 +200,16 @@ def continue_branch(
             end = _end_point(problem, scaling, prev, point, hi if point.lam > hi else lo)
             if end is not None:
                 _detect(problem, scaling, points, end, ds, options, locate, found, detect_from)
-                points.append(end)
+                add(end)
             message = f"left the range at {problem.parameter} = {point.lam:.9g}"
             break
         reason = stop(point) if stop is not None else None
         if reason is not None:
-            points.append(point)
+            add(point)
             message = reason
             break
         _detect(problem, scaling, points, point, ds, options, locate, found, detect_from)
-        points.append(point)
+        add(point)
         if iters <= GOOD_ITER:
             ds = min(options.ds_max, ds * 1.5)
         elif iters >= BAD_ITER:

@@ -15,7 +15,13 @@ from maglev_experiments.simulation.orbits.bifurcations import (
     shift_distance,
     switch_period_doubling,
 )
-from maglev_experiments.simulation.orbits.continuation import Branch, BranchPoint, continue_branch, start_point
+from maglev_experiments.simulation.orbits.continuation import (
+    Branch,
+    BranchPoint,
+    PointCallback,
+    continue_branch,
+    start_point,
+)
 from maglev_experiments.simulation.orbits.errors import OptionError, UnsupportedOperationError
 from maglev_experiments.simulation.orbits.floquet import as_pairs
 from maglev_experiments.simulation.orbits.options import ContinuationOptions, ShootingOptions
@@ -84,6 +90,7 @@ def response_curve(
     max_period: int = 4,
     shooting: ShootingOptions | None = None,
     continuation: ContinuationOptions | None = None,
+    callback: PointCallback | None = None,
 ) -> ResponseCurve:
     """Compute all branches of periodic orbits between two forcing frequencies.
 
@@ -97,6 +104,8 @@ def response_curve(
         Highest orbit period (in forcing periods) followed by branch switching: 1 gives the T-branch only,
         4 the T-, 2T- and 4T-branches. Period doublings of the highest branches are still located.
     shooting, continuation : options
+    callback : callable, optional
+        ``callback(period, point)`` after every continuation point of every branch (progress).
 
     Raises
     ------
@@ -136,7 +145,8 @@ def response_curve(
             failures.append(f"no T-periodic orbit found at {freq} Hz: {msg}")
             continue
         if not any(_on_branch(problem, first, b) for b in branches):
-            branches.append(continue_branch(problem, first, continuation, (lo, hi), locate=locate))
+            branches.append(continue_branch(problem, first, continuation, (lo, hi), locate=locate,
+                                            callback=callback))
     if not branches:
         return ResponseCurve((), (), (lo, hi), system.f0_n, False, "; ".join(failures))
     pending = [(br, b) for br in branches for b in br.bifurcations if b.kind == "period_doubling"]
@@ -144,7 +154,7 @@ def response_curve(
         parent, bif = pending.pop(0)
         if 2 * parent.period > max_period:
             continue
-        child = _doubled_branch(parent.problem, bif, continuation, (lo, hi))
+        child = _doubled_branch(parent.problem, bif, continuation, (lo, hi), callback)
         branches.append(child)
         end = child.points[-1].lam
         if child.message.startswith("rejoined"):  # the other end of a period-doubling bubble
@@ -202,7 +212,8 @@ def _on_branch(problem: ShootingProblem, point: BranchPoint, branch: Branch, tol
 
 
 def _doubled_branch(
-    problem: ShootingProblem, bif: Bifurcation, options: ContinuationOptions, bounds: tuple[float, float]
+    problem: ShootingProblem, bif: Bifurcation, options: ContinuationOptions, bounds: tuple[float, float],
+    callback: PointCallback | None = None,
 ) -> Branch:
     new, start = switch_period_doubling(problem, bif, options)
     d_start: list[float] = []
@@ -215,4 +226,5 @@ def _doubled_branch(
         return None
 
     first_step = ContinuationOptions(**{**options.__dict__, "ds": min(options.ds, 0.2 * options.ds_max)})
-    return continue_branch(new, start, first_step, bounds, stop=rejoined, locate=locate, detect_from=1)
+    return continue_branch(new, start, first_step, bounds, stop=rejoined, locate=locate, detect_from=1,
+                           callback=callback)

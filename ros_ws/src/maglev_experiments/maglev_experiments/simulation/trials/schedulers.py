@@ -232,7 +232,8 @@ def run_trials(
         Processes of the local pool (default: CPUs); ignored by the other schedulers.
     progress : callable, optional
         ``progress(done, total, result)`` after every trial; default: a one-line bar on stderr
-        (:class:`ProgressBar`). Pass ``lambda *a: None`` for silence.
+        (:class:`ProgressBar`, drawn per the progress policy: on a terminal, or when asked). Pass
+        ``lambda *a: None`` for silence.
     start : int
         First trial index (to extend a campaign).
 
