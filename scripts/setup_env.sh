@@ -29,12 +29,13 @@ if [ ! -f "$STAMPS/fixup" ]; then
 fi
 
 # 3. colcon build of the workspace (symlinked Python so source edits need no rebuild).
-# Inputs of the build: interface and build files and the installed data files (launch, config; by
-# content: setup.py lists them when it runs) and the top-level entries of each package (by name:
-# symlink-install links those, so a new module dir needs a rebuild, a new file in one not).
+# Inputs of the build: interface and build files and the installed data files (launch, config,
+# foxglove layouts; by content: setup.py lists them when it runs) and the top-level entries of each
+# package (by name: symlink-install links those, so a new module dir needs a rebuild, a new file in one not).
 want_build=$(cd "$ROOT/ros_ws/src" && {
   find . -type f \( -name '*.msg' -o -name '*.srv' -o -name '*.action' -o -name CMakeLists.txt \
-    -o -name package.xml -o -name setup.py -o -name setup.cfg -o -path '*/launch/*' -o -path '*/config/*' \) \
+    -o -name package.xml -o -name setup.py -o -name setup.cfg -o -path '*/launch/*' -o -path '*/config/*' \
+    -o -path '*/foxglove/*' \) \
     -not -path '*/__pycache__/*' | sort | xargs sha256sum
   find . -mindepth 1 -maxdepth 2 -not -name __pycache__ | sort
 } | sha256sum | cut -c1-16)

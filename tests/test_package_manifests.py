@@ -17,7 +17,8 @@ PYTHON_PACKAGES = ("maglev_plant", "maglev_control", "maglev_experiments")
 #: import name -> rosdep key (ros/rosdistro rosdep/python.yaml; a "-pip" key installs from PyPI)
 ROSDEP_KEY = {
     "numpy": "python3-numpy", "scipy": "python3-scipy", "yaml": "python3-yaml", "numba": "python3-numba",
-    "matplotlib": "python3-matplotlib", "argcomplete": "python3-argcomplete",
+    "matplotlib": "python3-matplotlib", "argcomplete": "python3-argcomplete", "tqdm": "python3-tqdm",
+    "websockets": "python3-websockets",
     "control": "python-control-pip", "slycot": "python-slycot-pip",
     "rosbags": "python3-rosbags-pip", "mcap": "mcap-ros2-support",  # mcap-ros2-support brings mcap
     # ROS 2 packages are their own keys
@@ -27,7 +28,8 @@ ROSDEP_KEY = {
     "maglev_plant": "maglev_plant", "maglev_control": "maglev_control",
 }
 #: optional imports with no rosdep key, installed from requirements/lock.txt (README, "Packages")
-PIP_ONLY_OPTIONAL = {"zstandard", "lz4", "distributed"}  # bag chunk compression; the Dask scheduler
+#: (foxglove-sdk: ``maglev view``'s server, on PyPI only)
+PIP_ONLY_OPTIONAL = {"zstandard", "lz4", "distributed", "foxglove"}  # bag chunk compression; the Dask scheduler
 
 
 def _imports(package: str) -> set[str]:
@@ -72,5 +74,7 @@ def test_each_manifest_names_a_version_a_maintainer_and_the_licence_in_the_repos
 
 def test_the_optional_pip_modules_are_pinned_in_the_lock_file() -> None:
     lock = (ROOT / "requirements" / "lock.txt").read_text(encoding="utf-8").lower()
-    for name in (*PIP_ONLY_OPTIONAL, "control", "slycot", "rosbags", "mcap", "mcap-ros2-support", "numba"):
+    distribution = {"foxglove": "foxglove-sdk"}  # (import name -> the name pip knows it by)
+    for module in (*PIP_ONLY_OPTIONAL, "control", "slycot", "rosbags", "mcap", "mcap-ros2-support", "numba"):
+        name = distribution.get(module, module)
         assert f"\n{name}==" in lock, f"{name} is not pinned in requirements/lock.txt"

@@ -21,6 +21,8 @@
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-argcomplete</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>python3-websockets</exec_depend>
   <!-- keys that install from PyPI (pinned in requirements/lock.txt) -->
   <exec_depend>python-control-pip</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>

@@ -1,4 +1,4 @@
-"""Small helpers shared by the CLI command modules: validation at the edge, output, progress.
+"""Small helpers shared by the CLI command modules: validation at the edge, output.
 
 Bad input is refused here, before anything starts, with a message that names the option and its
 unit: the argparse types (:func:`real`, :func:`count`, :func:`input_file`, ...) for single
@@ -14,24 +14,19 @@ import math
 import os
 import re
 import sys
-import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import IO, Any, TypeVar
+from typing import Any, TypeVar
 
 __all__ = [
-    "MAX_ROS_DOMAIN_ID", "MIN_ETA_FRACTION", "MIN_ETA_WALL_S", "CliError", "ProgressLine", "bag_directory",
+    "MAX_ROS_DOMAIN_ID", "CliError", "bag_directory",
     "check_law_settings", "check_ros_domain_id", "count", "emit", "input_file", "jsonable", "load_plant",
     "new_directory", "node_name", "one_line", "output_directory", "output_file", "parse_assignments", "parse_range",
-    "parse_settings", "power_of_two", "progress", "real", "split_law_settings",
+    "parse_settings", "port_number", "power_of_two", "progress_option", "real", "split_law_settings",
 ]
 
 #: The DDS domains ROS 2 can use (the RTPS port of a higher domain overflows).
 MAX_ROS_DOMAIN_ID = 232
-#: A progress line shows an ETA only once its rate was measured over this much wall time (s) ...
-MIN_ETA_WALL_S = 1.0
-#: ... and over this fraction of the work, so a start-up pause or one early update never makes one.
-MIN_ETA_FRACTION = 0.02
 
 
 class CliError(Exception):
@@ -341,77 +336,19 @@ def emit(result: _Result, as_json: bool, text: Callable[[_Result], str] | None =
         sys.stdout.write(text(result).rstrip("\n") + "\n")
 
 
-# -- progress ------------------------------------------------------------------------------------------
+def port_number(text: str) -> int:
+    """argparse type: a TCP port, 0..65535 (0: any free port)."""
+    try:
+        port = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a port number: {text!r}") from None
+    if not 0 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f"must be 0..65535 (0: any free port), not {port}")
+    return port
 
 
-def _bar(frac: float, width: int = 30) -> str:
-    filled = int(frac * width)
-    return "#" * filled + "-" * (width - filled)
-
-
-class ProgressLine:
-    """A progress bar redrawn in place on one line of ``stream`` (stderr), closed by :meth:`finish`.
-
-    The ETA comes from the rate measured since the first update (so the time spent bringing a
-    graph up before it is not counted) and is shown only once that rate was measured over
-    ``MIN_ETA_WALL_S`` of wall time and ``MIN_ETA_FRACTION`` of the work; until then the line
-    has no ETA at all. ``clock`` (s) is injectable for tests.
-    """
-
-    def __init__(self, stream: IO[str] | None = None, *, clock: Callable[[], float] = time.monotonic,
-                 min_interval_s: float = 0.2) -> None:
-        self.stream = stream if stream is not None else sys.stderr
-        self.clock = clock
-        self.min_interval_s = min_interval_s
-        self._first: tuple[float, float] | None = None  # (time, fraction) of the first update
-        self._drawn_at: float | None = None
-        self._width = 0
-
-    def eta_s(self, frac: float, now_s: float) -> float | None:
-        """Seconds left at ``frac`` done, or None while the rate is not known well enough."""
-        if self._first is None:
-            return None
-        t0, f0 = self._first
-        if now_s - t0 < MIN_ETA_WALL_S or frac - f0 < MIN_ETA_FRACTION:
-            return None
-        return (1.0 - frac) * (now_s - t0) / (frac - f0)
-
-    def update(self, label: str, done: float, total: float) -> None:
-        """Redraw with ``done`` of ``total`` (any unit); throttled to one redraw per ``min_interval_s``."""
-        now = self.clock()
-        frac = 0.0 if total <= 0 else min(max(done / total, 0.0), 1.0)
-        if self._first is None:
-            self._first = (now, frac)
-        elif self._drawn_at is not None and now - self._drawn_at < self.min_interval_s:
-            return
-        eta = self.eta_s(frac, now)
-        line = f"{label} [{_bar(frac)}] {frac * 100:5.1f} %" + ("" if eta is None else f"  ETA {eta:.1f} s")
-        self._write(line, end="")
-        self._drawn_at = now
-
-    def finish(self, summary: str) -> None:
-        """Replace the bar by ``summary`` (what ran) and end the line."""
-        self._write(summary, end="\n")
-        self._first, self._drawn_at, self._width = None, None, 0
-
-    def _write(self, line: str, *, end: str) -> None:
-        pad = " " * max(0, self._width - len(line))
-        self.stream.write(("\r" if self._width else "") + line + pad + end)
-        self.stream.flush()
-        self._width = 0 if end else len(line)
-
-
-def progress(label: str, done: float, total: float, *, started_s: float, now_s: float) -> None:
-    """One-line progress bar on stderr, stateless (for callers without a :class:`ProgressLine`).
-
-    The ETA, from the mean rate since ``started_s``, is shown only after ``MIN_ETA_WALL_S`` and
-    ``MIN_ETA_FRACTION`` of the work; the line ends at 100 %.
-    """
-    frac = 0.0 if total <= 0 else min(max(done / total, 0.0), 1.0)
-    elapsed = now_s - started_s
-    known = elapsed >= MIN_ETA_WALL_S and frac >= MIN_ETA_FRACTION
-    eta = f"  ETA {elapsed / frac - elapsed:5.1f} s" if known else " " * 14  # (blank: same width)
-    sys.stderr.write(f"\r{label} [{_bar(frac)}] {frac * 100:5.1f} %{eta}")
-    if frac >= 1.0:
-        sys.stderr.write("\n")
-    sys.stderr.flush()
+def progress_option(p: argparse.ArgumentParser) -> None:
+    """``--progress``: bars on stderr even when it is not a terminal, and under ``--json`` (main sets
+    the policy from it: :func:`maglev_experiments.progress.progress_policy`)."""
+    p.add_argument("--progress", action="store_true",
+                   help="progress bars on stderr even when it is not a terminal or with --json")

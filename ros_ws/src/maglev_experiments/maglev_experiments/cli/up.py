@@ -17,15 +17,18 @@ from ament_index_python.packages import get_package_prefix
 from maglev_experiments.cli.commands import help_of
 from maglev_experiments.cli.common import (
     CliError,
-    ProgressLine,
     check_law_settings,
     count,
     emit,
     load_plant,
     parse_settings,
+    port_number,
+    progress_option,
     real,
     split_law_settings,
 )
+from maglev_experiments.live import DEFAULT_PORT as DEFAULT_VIEW_PORT
+from maglev_experiments.progress import ProgressLine, progress_enabled
 from maglev_experiments.rig.graph import GraphOptions, run_graph
 
 
@@ -172,14 +175,26 @@ def up_separate(options: GraphOptions) -> dict[str, Any]:
     return result
 
 
-def up_inprocess(options: GraphOptions, show_progress: bool) -> dict[str, Any]:
-    bar = ProgressLine() if show_progress else None
+def up_inprocess(options: GraphOptions, show_progress: bool, view_port: int | None = None) -> dict[str, Any]:
+    """The one-process graph; ``view_port``: with a Foxglove view of its own on that port (``maglev
+    view`` in the rig's process: per-sample topics taken from their publishers, not through DDS)."""
+    bar = ProgressLine(enabled=True) if show_progress else None
+    views: list[Any] = []
+
+    def with_view(context: Any) -> list[Any]:
+        from maglev_experiments.cli.view import announce
+        from maglev_experiments.nodes.view import ViewNode
+
+        views.append(ViewNode(port=view_port if view_port is not None else 0, context=context))
+        announce(views[0].bridge.host, views[0].bridge.port)
+        return views
 
     def on_progress(t_s: float, total_s: float) -> None:
         if bar is not None:
             bar.update(f"{options.mode} {options.rate_hz:g} Hz", t_s, total_s)
 
-    run = run_graph(options, on_progress=on_progress)
+    run = run_graph(options, on_progress=on_progress, extra_nodes=with_view if view_port is not None else None,
+                    wait_for_force=False)
     if "already holds this rig" in run.fault:
         raise RigBusyError(_busy_message(run.fault.split(": ", 1)[1].split(";")[0]))
     if bar is not None:
@@ -219,7 +234,7 @@ def _handle_up(args: argparse.Namespace) -> int:
     if args.processes == "separate":
         result = up_separate(options)
     else:
-        result = up_inprocess(options, show_progress=not args.json and sys.stderr.isatty())
+        result = up_inprocess(options, show_progress=progress_enabled(), view_port=args.view)
     realtime = result.get("realtime")
     if realtime and not realtime.get("holds_rate", True):
         print(f"maglev up: this machine could not hold {realtime['rate_hz']:g} Hz in real time "
@@ -247,6 +262,7 @@ def add_graph_arguments(p: argparse.ArgumentParser, *, duration_default: float) 
                    help="publish plant_state and /clock on every N-th sample only (gap and coil_current: every "
                         "sample); 1 = every sample")
     p.add_argument("--json", action="store_true", help="print JSON for scripts")
+    progress_option(p)
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -259,4 +275,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     add_graph_arguments(p, duration_default=5.0)
     p.add_argument("--processes", choices=("one", "separate"), default="one",
                    help="one process (EventsExecutor) or the installed plant/controller executables")
+    p.add_argument("--view", nargs="?", const=DEFAULT_VIEW_PORT, type=port_number, metavar="PORT",
+                   help=f"serve a Foxglove view from the rig's own process (default port {DEFAULT_VIEW_PORT}; "
+                   "cheaper for the graph than 'maglev view' beside it: see README)")
     p.set_defaults(handler=_handle_up)

@@ -208,14 +208,21 @@ def run_graph(
     extra_nodes: Callable[[Context], Sequence[rclpy.node.Node]] | None = None,
     domain_id: int | None = None,
     on_progress: Callable[[float, float], None] | None = None,
+    wait_for_force: bool | None = None,
 ) -> GraphRun:
     """Run plant + controller in lock-step (or real time) for ``options.duration_s`` of plant time.
+
+    ``extra_nodes(context)``: more nodes of the run (a forcing node, a view); ``wait_for_force``:
+    the plant waits for a force publisher before its first sample (default: when there are extra
+    nodes, which have been forcing nodes; a view publishes no force).
 
     A SIGINT / SIGTERM (with :mod:`maglev_plant.process` installed) ends the run early and cleanly:
     the result then has ``stopped`` set and holds what ran.
     """
     with process.flag_only() as stop:
-        run = _run_graph(options, switches, extra_nodes, domain_id, on_progress)
+        if wait_for_force is None:
+            wait_for_force = extra_nodes is not None
+        run = _run_graph(options, switches, extra_nodes, domain_id, on_progress, wait_for_force)
         if stop is not None and stop.requested:
             run.stopped = True
         return run
@@ -227,11 +234,12 @@ def _run_graph(
     extra_nodes: Callable[[Context], Sequence[rclpy.node.Node]] | None,
     domain_id: int | None,
     on_progress: Callable[[float, float], None] | None,
+    wait_for_force: bool,
 ) -> GraphRun:
     context = Context()
     rclpy.init(context=context, domain_id=domain_id)
     try:
-        plant, controller = build_rig(options, context, wait_for_force=extra_nodes is not None)
+        plant, controller = build_rig(options, context, wait_for_force=wait_for_force)
         nodes: list[rclpy.node.Node] = [plant, controller]
         trace = _GapTrace(controller) if options.record_gaps else None
         drain = _Drain(controller)

@@ -1,0 +1,185 @@
+"""The Foxglove side of ``maglev view``: a WebSocket server (``foxglove-sdk``) that advertises ROS
+topics as channels with their ros2msg schemas and forwards each message's CDR bytes untouched,
+stamped in plant time. ROS-free: the view node (:mod:`maglev_experiments.nodes.view`) feeds it
+from the graph, :mod:`.bag_source` from a bag.
+
+Messages are sent in batches: :meth:`FoxgloveBridge.forward` only queues (a deque append, well
+under a microsecond, in the publisher's call when the view shares the rig's process), and a thread
+of the bridge hands the queue to the server every :data:`FLUSH_PERIOD_S`. Sent one by one as they
+came, each message woke the server's writer thread (a futex wake and a socket write per message):
+a lock-step graph watched from its own process ran at 0.67 of its unwatched rate (bench_view).
+
+Subscriptions follow the clients: :meth:`FoxgloveBridge.wanted` is the set of topics some client
+subscribes to now, and ``on_demand`` is called (from the server's thread) whenever it changes, so
+a source reads only what someone watches.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import foxglove
+from foxglove import Channel, Context, Schema
+from foxglove.websocket import Capability, ChannelView, Client, ServerListener
+
+from maglev_experiments.live import DEFAULT_HOST, DEFAULT_PORT
+
+__all__ = [
+    "DEFAULT_HOST", "DEFAULT_PORT", "FLUSH_PERIOD_S", "MESSAGE_ENCODING", "SCHEMA_ENCODING", "TIME_INTERVAL_NS",
+    "AdvertisedTopic", "FoxgloveBridge",
+]
+
+SCHEMA_ENCODING = "ros2msg"
+MESSAGE_ENCODING = "cdr"
+#: How often the queued messages go to the server, s: a live plot cannot show a 5 ms delay, and a
+#: batch wakes the server's writer once, not once a message.
+FLUSH_PERIOD_S = 0.005
+#: Plant time goes to the clients at most once per this much wall time (ns): the app's clock and
+#: playhead need no more than its frame rate, and a 10 kHz /clock sent on would double the traffic.
+TIME_INTERVAL_NS = 10_000_000
+
+
+@dataclass(frozen=True)
+class AdvertisedTopic:
+    """A topic offered to clients: name, ``pkg/msg/Name`` type, the Foxglove channel's id."""
+
+    topic: str
+    msgtype: str
+    channel_id: int
+
+
+class _Listener(ServerListener):
+    """The server's callbacks (its own thread): count each topic's subscribed clients."""
+
+    def __init__(self, bridge: FoxgloveBridge) -> None:
+        self.bridge = bridge
+
+    def on_subscribe(self, client: Client, channel: ChannelView) -> None:
+        self.bridge._count(channel.topic, +1)
+
+    def on_unsubscribe(self, client: Client, channel: ChannelView) -> None:
+        self.bridge._count(channel.topic, -1)
+
+
+class FoxgloveBridge:
+    """A Foxglove WebSocket server for ROS messages in CDR.
+
+    Parameters
+    ----------
+    host, port : str, int
+        Where to listen (port 0: any free port; :attr:`port` says which).
+    name : str
+        The server's name, shown by the app.
+    on_demand : callable, optional
+        ``on_demand()`` when the set of :meth:`wanted` topics changed (called on the server's thread:
+        hand the work to your own, e.g. by triggering a guard condition).
+    playback_time_range : (int, int), optional
+        ``(start_ns, end_ns)`` of a recording being played (the app then shows a playback bar).
+    """
+
+    def __init__(self, *, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, name: str = "maglev",
+                 on_demand: Callable[[], None] | None = None,
+                 playback_time_range: tuple[int, int] | None = None) -> None:
+        if not 0 <= int(port) <= 65535:
+            raise ValueError(f"port: must be 0..65535, not {port!r}")
+        self.host = host
+        self._context = Context()  # this bridge's channels and server only (not the SDK's global context)
+        self._channels: dict[str, Channel] = {}
+        self._advertised: dict[str, AdvertisedTopic] = {}
+        self._subscribers: dict[str, int] = {}
+        self._lock = threading.Lock()
+        self._on_demand = on_demand
+        self._time_sent_wall_ns = 0
+        self.forwarded = 0
+        self._queue: deque[tuple[str, bytes, int]] = deque()
+        self._closing = threading.Event()
+        self.server = foxglove.start_server(
+            name=name, host=host, port=int(port), capabilities=[Capability.Time],
+            supported_encodings=[MESSAGE_ENCODING], server_listener=_Listener(self), context=self._context,
+            playback_time_range=playback_time_range)
+        self._flusher = threading.Thread(target=self._flush_until_closed, name="foxglove-flush", daemon=True)
+        self._flusher.start()
+
+    @property
+    def port(self) -> int:
+        """The port the server listens on."""
+        return int(self.server.port)
+
+    @property
+    def advertised(self) -> dict[str, AdvertisedTopic]:
+        """The topics offered so far, by name."""
+        return dict(self._advertised)
+
+    def advertise(self, topic: str, msgtype: str, definition: str) -> AdvertisedTopic:
+        """Offer ``topic`` of ``msgtype`` (``pkg/msg/Name``) with its ros2msg ``definition`` (the
+        message's text followed by its dependencies, as rosbag2 embeds it); again: no-op."""
+        known = self._advertised.get(topic)
+        if known is not None:
+            return known
+        channel = Channel(topic, schema=Schema(name=msgtype, encoding=SCHEMA_ENCODING, data=definition.encode()),
+                          message_encoding=MESSAGE_ENCODING, context=self._context)
+        self._channels[topic] = channel
+        self._advertised[topic] = AdvertisedTopic(topic, msgtype, channel.id())
+        return self._advertised[topic]
+
+    def wanted(self) -> set[str]:
+        """Topics at least one client subscribes to now."""
+        with self._lock:
+            return {topic for topic, n in self._subscribers.items() if n > 0}
+
+    def forward(self, topic: str, data: bytes, log_time_ns: int) -> None:
+        """Queue one message's CDR bytes on ``topic`` (advertised) for its subscribed clients; sent
+        within :data:`FLUSH_PERIOD_S`, in the order queued (thread-safe)."""
+        self._queue.append((topic, data, log_time_ns))
+
+    def flush(self) -> int:
+        """Send what is queued now; how many messages that was."""
+        queue, channels, sent = self._queue, self._channels, 0
+        while queue:
+            topic, data, log_time_ns = queue.popleft()
+            channels[topic].log(data, log_time=log_time_ns)
+            sent += 1
+        self.forwarded += sent
+        return sent
+
+    def _flush_until_closed(self) -> None:
+        while not self._closing.wait(FLUSH_PERIOD_S):
+            self.flush()
+
+    def set_time(self, time_ns: int, *, wall_ns: int | None = None, force: bool = False) -> bool:
+        """Tell the clients the plant time ``time_ns``, at most once per :data:`TIME_INTERVAL_NS` of wall
+        time (``wall_ns``: now, monotonic) unless ``force``; True if it was sent."""
+        now = time.monotonic_ns() if wall_ns is None else wall_ns
+        if not force and now - self._time_sent_wall_ns < TIME_INTERVAL_NS:
+            return False
+        self._time_sent_wall_ns = now
+        self.server.broadcast_time(int(time_ns))
+        return True
+
+    def close(self) -> None:
+        """Send what is queued, then stop the server (clients are disconnected)."""
+        self._closing.set()
+        self._flusher.join()
+        self.flush()
+        for channel in self._channels.values():
+            channel.close()
+        self.server.stop()
+
+    def __enter__(self) -> FoxgloveBridge:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+    def _count(self, topic: str, step: int) -> None:
+        with self._lock:
+            before = self._subscribers.get(topic, 0) > 0
+            self._subscribers[topic] = max(0, self._subscribers.get(topic, 0) + step)
+            changed = before != (self._subscribers[topic] > 0)
+        if changed and self._on_demand is not None:
+            self._on_demand()

@@ -1,0 +1,167 @@
+"""``maglev view``'s node: every topic of the domain offered to Foxglove, each message's CDR
+forwarded as it came, in plant time.
+
+A thin adapter over :class:`~maglev_experiments.live.bridge.FoxgloveBridge`. Every topic found on
+the domain (hidden ones aside) is advertised with its ros2msg schema; a topic is read only while
+some client watches it (the bridge counts them on its server's thread and flags a change; a 20 Hz
+timer of the node follows the flag on the executor's thread -- the EventsExecutor takes no guard
+conditions), through a raw subscription: the bytes a publisher sent go to the clients as they are,
+nothing is deserialized. Per-sample messages, plant events and ``/clock`` log at their own plant
+stamp, as the recorder logs them; any other message at the latest plant time heard (wall time
+before there is one). While anything is watched ``/clock`` is read too (the clients' time); with
+nothing watched the node reads nothing, so an idle view costs the graph nothing. Subscriptions
+are best-effort: a best-effort reader matches every publisher and never makes a reliable one wait
+or resend; a view that falls behind loses messages, the rig never waits for it.
+
+In the rig's own process (``maglev up --view``) a per-sample topic published there is taken from
+its publisher (:mod:`maglev_plant.local_delivery`, as a composed recorder does) instead of through
+DDS: the same bytes, inside the publishing call, for a fraction of a DDS delivery's cost.
+"""
+
+from __future__ import annotations
+
+import struct
+import threading
+import time
+from typing import Any
+
+from rclpy.context import Context
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from maglev_experiments.bags.errors import UnknownTypeError
+from maglev_experiments.bags.recorder import leading_stamp_ns
+from maglev_experiments.bags.typestore import maglev_typestore, message_definition
+from maglev_experiments.live import DEFAULT_HOST, DEFAULT_PORT
+from maglev_experiments.live.bridge import FoxgloveBridge
+from maglev_experiments.nodes.recorder import PLANT_STAMPED_TYPES, is_hidden, message_class
+from maglev_plant.local_delivery import local_delivery
+from maglev_plant.steady_timer import steady_timer
+
+CLOCK_TOPIC = "/clock"
+CLOCK_MSGTYPE = "rosgraph_msgs/msg/Clock"
+#: How often the node looks for new topics on the domain, s.
+DISCOVERY_PERIOD_S = 0.5
+#: How often the node looks whether the clients' subscriptions changed, s.
+DEMAND_PERIOD_S = 0.05
+#: Messages a subscription queues while the node is busy (best effort: older ones are dropped).
+VIEW_DEPTH = 1000
+_CLOCK = struct.Struct("<iI")  # rosgraph_msgs/Clock after the 4-byte CDR encapsulation header
+
+
+def view_qos() -> QoSProfile:
+    """Best-effort, volatile, keep-last :data:`VIEW_DEPTH`: compatible with every publisher."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=VIEW_DEPTH,
+                      reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE)
+
+
+def clock_ns(data: bytes) -> int:
+    """Plant time (ns) of a serialized ``rosgraph_msgs/Clock``."""
+    sec, nanosec = _CLOCK.unpack_from(data, 4)
+    return sec * 1_000_000_000 + nanosec
+
+
+class ViewNode(Node):
+    """The node of ``maglev view``: a Foxglove server on ``host:port`` fed from this domain."""
+
+    def __init__(self, *, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, context: Context | None = None,
+                 node_name: str = "maglev_view", discovery_period_s: float = DISCOVERY_PERIOD_S) -> None:
+        super().__init__(node_name, context=context)
+        self._store = maglev_typestore()
+        self._subscriptions_by_topic: dict[str, Any] = {}  # topic -> DDS subscription or local listener
+        self._forward_clock = False
+        self._clock_ns: int | None = None
+        self._local = local_delivery(self.context)
+        #: Topics found but not offered, with the reason (a type without a definition here).
+        self.skipped: dict[str, str] = {}
+        self._demand_changed = threading.Event()
+        self.bridge = FoxgloveBridge(host=host, port=port, on_demand=self._demand_changed.set)
+        self._discovery = steady_timer(self, discovery_period_s, self._on_discovery_timer)
+        self._demand = steady_timer(self, DEMAND_PERIOD_S, self._on_demand_timer)
+        self.discover()
+
+    def discover(self) -> list[str]:
+        """Advertise the topics that appeared since the last look; returns their names."""
+        new = []
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self.bridge.advertised or topic in self.skipped or is_hidden(topic) or not types:
+                continue
+            msgtype = types[0]
+            try:
+                definition, _ = message_definition(self._store, msgtype)
+                message_class(msgtype)
+            except (UnknownTypeError, ImportError, AttributeError, ValueError) as exc:
+                self.skipped[topic] = f"{msgtype}: {exc}"
+                continue
+            self.bridge.advertise(topic, msgtype, definition)
+            new.append(topic)
+        return new
+
+    def _on_discovery_timer(self) -> None:
+        self.discover()
+
+    def _on_demand_timer(self) -> None:
+        if self._demand_changed.is_set():
+            self._demand_changed.clear()
+            self._follow_demand()
+
+    def now_ns(self) -> int:
+        """The log time of a message received now: the latest plant time, wall time before any."""
+        return self._clock_ns if self._clock_ns is not None else time.time_ns()
+
+    @property
+    def watched(self) -> list[str]:
+        """Topics read now (for some client; ``/clock`` whenever any is)."""
+        return sorted(self._subscriptions_by_topic)
+
+    def _follow_demand(self) -> None:
+        wanted = self.bridge.wanted()
+        self._forward_clock = CLOCK_TOPIC in wanted
+        reading = (wanted | {CLOCK_TOPIC}) if wanted else set()
+        for topic in sorted(reading - self._subscriptions_by_topic.keys()):
+            callback = self._on_clock if topic == CLOCK_TOPIC else self._forwarder(topic)
+            if self._local.publishes_here(topic):
+                with self._local.sample_lock:  # (a realtime plant's thread reads the listeners)
+                    self._local.listen(topic, callback)
+                self._subscriptions_by_topic[topic] = callback
+            else:
+                known = self.bridge.advertised.get(topic)
+                msgtype = known.msgtype if known is not None else CLOCK_MSGTYPE  # (/clock, not found yet)
+                self._subscriptions_by_topic[topic] = self.create_subscription(
+                    message_class(msgtype), topic, callback, view_qos(), raw=True)
+        for topic in sorted(self._subscriptions_by_topic.keys() - reading):
+            self._stop_reading(topic)
+
+    def _stop_reading(self, topic: str) -> None:
+        reader = self._subscriptions_by_topic.pop(topic)
+        if callable(reader):
+            with self._local.sample_lock:
+                self._local.unlisten(topic, reader)
+        else:
+            self.destroy_subscription(reader)
+
+    def _forwarder(self, topic: str) -> Any:
+        forward, now_ns = self.bridge.forward, self.now_ns
+        if self.bridge.advertised[topic].msgtype in PLANT_STAMPED_TYPES:
+            def stamped(data: bytes) -> None:  # logged at the plant's own stamp: exact, /clock or not
+                forward(topic, data, leading_stamp_ns(data))
+
+            return stamped
+
+        def on_message(data: bytes) -> None:
+            forward(topic, data, now_ns())
+
+        return on_message
+
+    def _on_clock(self, data: bytes) -> None:
+        self._clock_ns = t = clock_ns(data)
+        self.bridge.set_time(t)
+        if self._forward_clock:
+            self.bridge.forward(CLOCK_TOPIC, data, t)
+
+    def close(self) -> None:
+        """Stop reading, stop the server, then the node."""
+        for topic in sorted(self._subscriptions_by_topic):
+            self._stop_reading(topic)
+        self.bridge.close()
+        self.destroy_node()

@@ -1,0 +1,135 @@
+"""``maglev view`` as a user runs it: a real process beside a running rig (or serving a bag), a real
+WebSocket client speaking the Foxglove protocol, live samples decoded from the CDR it forwards."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import re
+import selectors
+import signal
+import subprocess
+import time
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+from node_processes import LOCKSTEP_RIG, START_TIMEOUT_S, python_module, stop_and_time
+
+from maglev_experiments.bags import write_arrays_bag
+from maglev_experiments.bags.playback import BagPlayback
+from maglev_experiments.bags.typestore import GAP_MEASUREMENT, maglev_typestore
+from maglev_experiments.live.client import FoxgloveClient
+
+
+@contextlib.contextmanager
+def running_view(*args: str) -> Iterator[tuple[subprocess.Popen, int]]:
+    """``maglev view --port 0 ARGS --json``: the process and the port it announced; killed (by pid)
+    at the end if the test left it running."""
+    proc = subprocess.Popen(python_module("maglev_experiments.cli.main", "view", "--port", "0", *args, "--json"),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        yield proc, announced_port(proc)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        proc.wait()
+
+
+def announced_port(proc: subprocess.Popen) -> int:
+    """The port of the ``serving ws://HOST:PORT`` line on the process's stderr."""
+    assert proc.stderr is not None
+    with selectors.DefaultSelector() as sel:
+        sel.register(proc.stderr, selectors.EVENT_READ)
+        deadline = time.monotonic() + START_TIMEOUT_S
+        while time.monotonic() < deadline and sel.select(timeout=deadline - time.monotonic()):
+            line = proc.stderr.readline()
+            found = re.search(r"serving ws://[\d.]+:(\d+)", line)
+            if found:
+                return int(found.group(1))
+            if not line:  # the process ended before it served
+                break
+    proc.kill()
+    out, err = proc.communicate()
+    raise AssertionError(f"maglev view did not announce its port: {out} {err}")
+
+
+def finish(proc: subprocess.Popen) -> dict:
+    """SIGTERM ``proc``; it must end at once with status 0 and its JSON report."""
+    code, _ = stop_and_time(proc, signal.SIGTERM)  # (fails, with the stacks, if it outlives the deadline)
+    out = proc.stdout.read() if proc.stdout is not None else ""
+    assert code == 0, (code, out, proc.stderr.read() if proc.stderr is not None else "")
+    return json.loads(out)
+
+
+def test_view_beside_a_running_rig_forwards_live_gap_samples_in_plant_time(procs) -> None:
+    procs.start("controller", *LOCKSTEP_RIG)
+    procs.start("plant", *LOCKSTEP_RIG)
+    with running_view() as (view, port):
+        with FoxgloveClient.open(port) as client:
+            assert client.wait_for(lambda c: {"/gap", "/clock", "/coil_command"} <= c.channels.keys(),
+                                   START_TIMEOUT_S), client.channels.keys()
+            assert client.channels["/gap"]["schemaName"] == GAP_MEASUREMENT
+            client.subscribe("/gap", "/clock")
+            assert client.wait_for(lambda c: len(c.of("/gap")) >= 200 and c.times_ns, START_TIMEOUT_S)
+        report = finish(view)
+    store = maglev_typestore()
+    samples = [(t, store.deserialize_cdr(data, GAP_MEASUREMENT)) for t, data in client.of("/gap")]
+    index = np.array([m.sample_index for _, m in samples])
+    # in order: best effort may drop one, never reorders (a lock-step plant re-sends a sample nobody answered)
+    assert np.all(np.diff(index) >= 0) and index[-1] > index[0]
+    stamps = np.array([m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for _, m in samples])
+    log_ns = np.array([t for t, _ in samples])
+    assert np.allclose(stamps, index * 1_000_000)  # the plant's own time: 1 kHz samples
+    # log time is plant time from /clock (the latest one the view has heard), not the wall clock
+    assert np.all(np.abs(log_ns - stamps) <= 50_000_000), np.abs(log_ns - stamps).max()
+    gaps = np.array([m.gap_m[0] for _, m in samples])
+    assert np.all((gaps > 1e-3) & (gaps < 2e-2))  # a levitating ball, in m
+    assert max(client.times_ns) <= stamps.max() + 50_000_000  # the clients' clock is plant time too
+    assert {"/gap", "/clock", "/coil_command", "/coil_current"} <= set(report["topics"])
+    assert report["forwarded"] >= len(samples) and report["stopped"] and not report["skipped"]
+
+
+def test_view_serves_a_bag_at_its_recorded_speed_with_the_recorded_bytes(tmp_path) -> None:
+    n = 400
+    stamps = 10**9 + np.arange(n, dtype=np.int64) * 1_000_000  # 0.4 s of plant time at 1 kHz
+    gap = 5e-3 + 1e-4 * np.sin(np.arange(n) / 20.0)
+    write_arrays_bag(tmp_path / "bag", stamps_ns=stamps, gap_m=gap)
+    recorded = [(m.log_time_ns, m.data) for m in BagPlayback(tmp_path / "bag").messages() if m.topic == "/gap"]
+    with running_view("--bag", str(tmp_path / "bag"), "--rate", "4") as (view, port):
+        with FoxgloveClient.open(port) as client:
+            assert client.wait_for(lambda c: "/gap" in c.channels and "/clock" in c.channels, START_TIMEOUT_S)
+            client.subscribe("/gap", "/clock")  # the bag starts playing now
+            ended = client.wait_for(lambda c: len(c.of("/gap")) == n and c.times_ns
+                                    and c.times_ns[-1] == stamps[-1], START_TIMEOUT_S)  # the bag's end time
+        report = finish(view)  # (after its end the server stays up until stopped)
+    assert ended, (len(client.of("/gap")), client.times_ns[-3:])
+    assert client.of("/gap") == recorded  # every message, in order, its bytes and log time as recorded
+    assert report["mode"] == "bag" and report["topics"]["/gap"] == n
+    assert report["stopped"] is False  # the bag had played to its end before the stop
+    assert report["rate"] == 4.0 and report["scheduled_wall_s"] == pytest.approx(report["duration_s"] / 4)
+    assert report["duration_s"] == pytest.approx((n - 1) * 1e-3)
+
+
+def test_up_with_a_view_serves_the_graph_from_its_own_process() -> None:
+    """``maglev up --view``: the per-sample topics come from their publishers in the rig's process."""
+    up = subprocess.Popen(python_module("maglev_experiments.cli.main", "up", "--view", "0", "--duration", "600",
+                                        "--json"), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        port = announced_port(up)
+        with FoxgloveClient.open(port) as client:
+            assert client.wait_for(lambda c: "/gap" in c.channels, START_TIMEOUT_S), client.channels.keys()
+            client.subscribe("/gap")
+            assert client.wait_for(lambda c: len(c.of("/gap")) >= 200, START_TIMEOUT_S)
+        report = finish(up)
+    finally:
+        if up.poll() is None:
+            up.kill()
+        up.wait()
+    store = maglev_typestore()
+    samples = [(t, store.deserialize_cdr(data, GAP_MEASUREMENT)) for t, data in client.of("/gap")]
+    index = np.array([m.sample_index for _, m in samples])
+    assert np.all(np.diff(index) == 1)  # in-process: every sample, none dropped, in order
+    log_ns = np.array([t for t, _ in samples])
+    assert np.all(np.abs(log_ns - index * 1_000_000) <= 1_000_000)  # plant time (the latest /clock)
+    assert report["stopped"] and report["samples"] > index[-1]
