@@ -1,15 +1,16 @@
 """What watching costs the graph: the lock-step graph's samples/s with a Foxglove view, against the
-same graph unwatched, three ways: ``maglev view`` beside it with no client (idle); ``maglev view``
+same graph unwatched, four ways: ``maglev view`` beside it with no client (idle); ``maglev view``
 beside it with a client subscribed to what the shipped layout shows; the view in the graph's own
-process (``maglev up --view``) with that client.
+process (``maglev up --view``) with that client, every message and thinned to 200 a second a topic.
 
-The graph (plant + controller in this process, 1 kHz, plant_state published) runs each way twice,
-unwatched runs between them; each figure is the better of its runs against the better unwatched
-run (the machine's other load only ever slows a run down). The separate view and the client are
-processes of their own, as a user runs them (the client stands for the Foxglove app); the client
-counts what it received (the note). In-process, the client connects while the graph starts: the
-first tenth of a second or so of that run goes unwatched.
-Usage: python bench/bench_view.py [--seconds S]
+The graph (plant + controller in this process, 1 kHz, plant_state published) runs each way
+``--runs`` times, with unwatched runs between the ways; each figure is the median of its runs
+against the median unwatched run (runs of the same graph differ by up to 15 % here). The separate
+view and the client are processes of their own, as a user runs them (the client stands for the
+Foxglove app), pinned to the CPUs the graph is not on (``--no-pin``: anywhere); the client counts
+what it received (the note). In-process, the client connects while the graph starts: the first
+tenth of a second or so of that run goes unwatched.
+Usage: python bench/bench_view.py [--seconds S] [--runs N] [--no-pin]
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import signal
 import socket
 import subprocess
 import sys
+from statistics import median
 from typing import Any
 
 from maglev_experiments.rig.graph import GraphOptions, run_graph
@@ -29,6 +31,8 @@ from maglev_experiments.rig.graph import GraphOptions, run_graph
 from figures import Figure, print_table
 
 RATE_HZ = 1000.0
+#: The thinned view's rate per topic, Hz: more than a plot on a screen shows.
+THINNED_HZ = 200.0
 DOMAIN_ID = int(os.environ.get("MAGLEV_BENCH_DOMAIN_ID", "59"))
 #: What the shipped layout plots (maglev_experiments/live/layout.py) and the clock.
 WATCHED = ("/gap", "/coil_current", "/coil_command", "/plant_state", "/clock")
@@ -49,8 +53,9 @@ print(json.dumps({t: len(c.of(t)) for t in topics}), flush=True)
 """
 
 
-def graph_steps_per_s(seconds: float, view_port: int | None = None) -> float:
-    """One lock-step run; ``view_port``: with a view node in the graph's process on that port."""
+def graph_steps_per_s(seconds: float, view_port: int | None = None, max_rate_hz: float = 0.0) -> float:
+    """One lock-step run; ``view_port``: with a view node in the graph's process on that port
+    (forwarding at most ``max_rate_hz`` messages a topic, 0: all)."""
     def view(context: Any) -> list[Any]:
         from maglev_experiments.nodes.view import ViewNode
 
@@ -58,7 +63,8 @@ def graph_steps_per_s(seconds: float, view_port: int | None = None) -> float:
         if beside is not None and graph is not None:  # the server's threads, made now, run beside the graph
             os.sched_setaffinity(0, beside)
         try:
-            return [ViewNode(port=view_port if view_port is not None else 0, context=context)]
+            return [ViewNode(port=view_port if view_port is not None else 0, context=context,
+                             max_rate_hz=max_rate_hz)]
         finally:
             if graph is not None:
                 os.sched_setaffinity(0, graph)
@@ -107,14 +113,14 @@ def free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def in_process_runs(seconds: float, runs: int) -> tuple[list[float], dict[str, Any]]:
+def in_process_runs(seconds: float, runs: int, max_rate_hz: float = 0.0) -> tuple[list[float], dict[str, Any]]:
     """``runs`` graphs with a view node of their own and a client; their samples/s, what the client got."""
     rates, received = [], {}
     for _ in range(runs):
         port = free_port()
         client = start(["-c", CLIENT, str(port), *WATCHED])
         try:
-            rates.append(graph_steps_per_s(seconds, view_port=port))
+            rates.append(graph_steps_per_s(seconds, view_port=port, max_rate_hz=max_rate_hz))
         finally:
             out = stop(client).strip().splitlines()
         counts = json.loads(out[-1]) if out and out[-1].startswith("{") else {}
@@ -154,28 +160,34 @@ def _received(counts: dict[str, int]) -> str:
 def main(argv: list[str] | None = None) -> list[Figure]:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--seconds", type=float, default=30.0, help="plant seconds per run (1 kHz)")
+    parser.add_argument("--runs", type=int, default=3, help="runs of each way (their median is the figure)")
     parser.add_argument("--no-pin", action="store_true", help="let every process run on every CPU")
     args, _ = parser.parse_known_args(argv)
     pin_cpus(not args.no_pin)
+    n = args.runs
     unwatched = [graph_steps_per_s(args.seconds)]
-    idle, beside, beside_got = beside_runs(args.seconds, 2)
+    idle, beside, beside_got = beside_runs(args.seconds, n)
     unwatched.append(graph_steps_per_s(args.seconds))
-    inside, inside_got = in_process_runs(args.seconds, 2)
+    inside, inside_got = in_process_runs(args.seconds, n)
     unwatched.append(graph_steps_per_s(args.seconds))
-    base = max(unwatched)
+    thinned, thinned_got = in_process_runs(args.seconds, n, max_rate_hz=THINNED_HZ)
+    unwatched.append(graph_steps_per_s(args.seconds))
+    base = median(unwatched)
 
     def runs(rates: list[float]) -> str:
         return f"runs {', '.join(f'{r:,.0f}' for r in rates)} against {', '.join(f'{r:,.0f}' for r in unwatched)}"
 
     baseline = "the same graph unwatched"
     return [
-        Figure("bench_view", "maglev view beside the graph, no client", max(idle), "samples/s", baseline, base,
+        Figure("bench_view", "maglev view beside the graph, no client", median(idle), "samples/s", baseline, base,
                goal=">= 0.9", note=runs(idle) + "; an idle view reads nothing"),
-        Figure("bench_view", "maglev view beside the graph, a client on the layout's 5 topics", max(beside),
+        Figure("bench_view", "maglev view beside the graph, a client on the layout's 5 topics", median(beside),
                "samples/s", baseline, base, note=runs(beside) + "; " + _received(beside_got)),
         Figure("bench_view", "maglev up --view (in the graph's process), a client on the layout's 5 topics",
-               max(inside), "samples/s", baseline, base, goal=">= 0.9",
+               median(inside), "samples/s", baseline, base, goal=">= 0.9",
                note=runs(inside) + "; " + _received(inside_got)),
+        Figure("bench_view", f"maglev up --view --view-max-rate-hz {THINNED_HZ:g}, that client", median(thinned),
+               "samples/s", baseline, base, goal=">= 0.9", note=runs(thinned) + "; " + _received(thinned_got)),
     ]
 
 

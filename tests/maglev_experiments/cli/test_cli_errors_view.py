@@ -15,6 +15,7 @@ CASES = {
         (["--bag", "{d}/nosuch"], ["--bag", "no such directory"]),
         (["--bag", "{d}/notbag", "--json"], ["notbag"]),
         (["--bag", "{d}", "--rate", "0"], ["--rate", "> 0"]),
+        (["--max-rate-hz", "-5"], ["--max-rate-hz", "Hz"]),
     ],
 }
 

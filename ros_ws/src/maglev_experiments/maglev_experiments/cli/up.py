@@ -175,7 +175,8 @@ def up_separate(options: GraphOptions) -> dict[str, Any]:
     return result
 
 
-def up_inprocess(options: GraphOptions, show_progress: bool, view_port: int | None = None) -> dict[str, Any]:
+def up_inprocess(options: GraphOptions, show_progress: bool, view_port: int | None = None,
+                 view_max_rate_hz: float = 0.0) -> dict[str, Any]:
     """The one-process graph; ``view_port``: with a Foxglove view of its own on that port (``maglev
     view`` in the rig's process: per-sample topics taken from their publishers, not through DDS)."""
     bar = ProgressLine(enabled=True) if show_progress else None
@@ -185,7 +186,8 @@ def up_inprocess(options: GraphOptions, show_progress: bool, view_port: int | No
         from maglev_experiments.cli.view import announce
         from maglev_experiments.nodes.view import ViewNode
 
-        views.append(ViewNode(port=view_port if view_port is not None else 0, context=context))
+        views.append(ViewNode(port=view_port if view_port is not None else 0, context=context,
+                              max_rate_hz=view_max_rate_hz))
         announce(views[0].bridge.host, views[0].bridge.port)
         return views
 
@@ -229,12 +231,17 @@ def _options(args: argparse.Namespace) -> GraphOptions:
 
 
 def _handle_up(args: argparse.Namespace) -> int:
+    if args.max_rate_hz and args.view is None:
+        raise CliError("--view-max-rate-hz thins the view: give --view too")
+    if args.view is not None and args.processes == "separate":
+        raise CliError("--view serves from the rig's process: use --processes one, or 'maglev view' beside it")
     options = _options(args)
     refuse_if_a_plant_runs()
     if args.processes == "separate":
         result = up_separate(options)
     else:
-        result = up_inprocess(options, show_progress=progress_enabled(), view_port=args.view)
+        result = up_inprocess(options, show_progress=progress_enabled(), view_port=args.view,
+                              view_max_rate_hz=args.max_rate_hz)
     realtime = result.get("realtime")
     if realtime and not realtime.get("holds_rate", True):
         print(f"maglev up: this machine could not hold {realtime['rate_hz']:g} Hz in real time "
@@ -278,4 +285,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--view", nargs="?", const=DEFAULT_VIEW_PORT, type=port_number, metavar="PORT",
                    help=f"serve a Foxglove view from the rig's own process (default port {DEFAULT_VIEW_PORT}; "
                    "cheaper for the graph than 'maglev view' beside it: see README)")
+    from maglev_experiments.cli.view import max_rate_option
+
+    max_rate_option(p, "--view-max-rate-hz")
     p.set_defaults(handler=_handle_up)

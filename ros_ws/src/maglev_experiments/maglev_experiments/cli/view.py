@@ -59,7 +59,7 @@ def _stop_event() -> tuple[threading.Event, Any]:
     return stop, request
 
 
-def view_live(host: str, port: int, duration_s: float | None) -> dict[str, Any]:
+def view_live(host: str, port: int, duration_s: float | None, max_rate_hz: float = 0.0) -> dict[str, Any]:
     """Serve the domain's topics until stopped (or ``duration_s`` of wall time); what was served."""
     import rclpy
     from rclpy.context import Context
@@ -76,7 +76,7 @@ def view_live(host: str, port: int, duration_s: float | None) -> dict[str, Any]:
         rclpy.init(context=context)
         try:
             try:
-                node = ViewNode(host=host, port=port, context=context)
+                node = ViewNode(host=host, port=port, context=context, max_rate_hz=max_rate_hz)
             except RuntimeError as exc:  # the server could not bind
                 raise CliError(f"--port {port}: cannot serve on {host}:{port}: {exc}") from None
             executor = make_executor(context)
@@ -163,13 +163,22 @@ def _text(r: Mapping[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def max_rate_option(p: argparse.ArgumentParser, flag: str = "--max-rate-hz") -> None:
+    """The option that thins a live view (``maglev view``, ``maglev up --view``)."""
+    p.add_argument(flag, dest="max_rate_hz", type=real("Hz", ge=0), default=0.0,
+                   help="forward at most this many messages per topic per second of plant time, Hz "
+                   "(default 0: every message; a plot needs a few hundred, and fewer cost the rig less)")
+
+
 def _handle(args: argparse.Namespace) -> int:
     if args.bag is not None:
+        if args.max_rate_hz:
+            raise CliError("--max-rate-hz thins a live view: a bag plays every message")
         result = view_bag(args.bag, args.host, args.port, args.rate, args.loop, args.duration)
     else:
         if args.rate != 1.0 or args.loop:
             raise CliError("--rate and --loop play a bag: give --bag DIR")
-        result = view_live(args.host, args.port, args.duration)
+        result = view_live(args.host, args.port, args.duration, args.max_rate_hz)
     emit(result, args.json, _text)
     return 0
 
@@ -190,6 +199,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--rate", type=real("x", gt=0), default=1.0,
                    help="--bag: speed factor on the recorded (plant) time (default 1)")
     p.add_argument("--loop", action="store_true", help="--bag: play it again and again until stopped")
+    max_rate_option(p)
     p.add_argument("--duration", type=real("s", gt=0), default=None,
                    help="stop after this much wall time, s (default: run until Ctrl-C / SIGTERM)")
     p.add_argument("--json", action="store_true", help="print what was served as JSON when it ends")

@@ -20,6 +20,7 @@ DDS: the same bytes, inside the publishing call, for a fraction of a DDS deliver
 
 from __future__ import annotations
 
+import math
 import struct
 import threading
 import time
@@ -65,12 +66,19 @@ class ViewNode(Node):
     """The node of ``maglev view``: a Foxglove server on ``host:port`` fed from this domain."""
 
     def __init__(self, *, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, context: Context | None = None,
-                 node_name: str = "maglev_view", discovery_period_s: float = DISCOVERY_PERIOD_S) -> None:
+                 node_name: str = "maglev_view", discovery_period_s: float = DISCOVERY_PERIOD_S,
+                 max_rate_hz: float = 0.0) -> None:
+        """``max_rate_hz``: forward at most this many messages a second of plant time per topic (the
+        first of each interval); 0: every message (the default: nothing is thinned unless asked)."""
+        if not (math.isfinite(max_rate_hz) and max_rate_hz >= 0):
+            raise ValueError(f"max_rate_hz: must be a finite rate >= 0 Hz (0: every message), not {max_rate_hz!r}")
         super().__init__(node_name, context=context)
+        self._min_interval_ns = round(1e9 / max_rate_hz) if max_rate_hz > 0 else 0
         self._store = maglev_typestore()
         self._subscriptions_by_topic: dict[str, Any] = {}  # topic -> DDS subscription or local listener
         self._forward_clock = False
         self._clock_ns: int | None = None
+        self._clock_next_ns = 0
         self._local = local_delivery(self.context)
         #: Topics found but not offered, with the reason (a type without a definition here).
         self.skipped: dict[str, str] = {}
@@ -141,23 +149,35 @@ class ViewNode(Node):
             self.destroy_subscription(reader)
 
     def _forwarder(self, topic: str) -> Any:
-        forward, now_ns = self.bridge.forward, self.now_ns
-        if self.bridge.advertised[topic].msgtype in PLANT_STAMPED_TYPES:
-            def stamped(data: bytes) -> None:  # logged at the plant's own stamp: exact, /clock or not
-                forward(topic, data, leading_stamp_ns(data))
+        forward, interval = self.bridge.forward, self._min_interval_ns
+        time_of = (leading_stamp_ns if self.bridge.advertised[topic].msgtype in PLANT_STAMPED_TYPES
+                   else lambda _data: self.now_ns())  # a plant stamp is exact, /clock or not
+        if not interval:
+            def every(data: bytes) -> None:
+                forward(topic, data, time_of(data))
 
-            return stamped
+            return every
+        due = [0]
 
-        def on_message(data: bytes) -> None:
-            forward(topic, data, now_ns())
+        def thinned(data: bytes) -> None:
+            t = time_of(data)
+            if t >= due[0] or t < due[0] - interval:  # (a plant time that went back: a new run)
+                due[0] = t + interval
+                forward(topic, data, t)
 
-        return on_message
+        return thinned
 
     def _on_clock(self, data: bytes) -> None:
         self._clock_ns = t = clock_ns(data)
         self.bridge.set_time(t)
-        if self._forward_clock:
+        if self._forward_clock and (not self._min_interval_ns or self._clock_due(t)):
             self.bridge.forward(CLOCK_TOPIC, data, t)
+
+    def _clock_due(self, t: int) -> bool:
+        if t >= self._clock_next_ns or t < self._clock_next_ns - self._min_interval_ns:
+            self._clock_next_ns = t + self._min_interval_ns
+            return True
+        return False
 
     def close(self) -> None:
         """Stop reading, stop the server, then the node."""
