@@ -111,10 +111,13 @@ def test_view_serves_a_bag_at_its_recorded_speed_with_the_recorded_bytes(tmp_pat
     assert report["duration_s"] == pytest.approx((n - 1) * 1e-3)
 
 
-def test_up_with_a_view_serves_the_graph_from_its_own_process() -> None:
-    """``maglev up --view``: the per-sample topics come from their publishers in the rig's process."""
+@pytest.mark.parametrize("max_rate_hz", [0.0, 50.0])
+def test_up_with_a_view_serves_the_graph_from_its_own_process(max_rate_hz: float) -> None:
+    """``maglev up --view``: the per-sample topics come from their publishers in the rig's process;
+    ``--view-max-rate-hz`` thins them to one message per interval of plant time, only when asked."""
     up = subprocess.Popen(python_module("maglev_experiments.cli.main", "up", "--view", "0", "--duration", "600",
-                                        "--json"), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                                        "--view-max-rate-hz", str(max_rate_hz), "--json"),
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         port = announced_port(up)
         with FoxgloveClient.open(port) as client:
@@ -129,7 +132,8 @@ def test_up_with_a_view_serves_the_graph_from_its_own_process() -> None:
     store = maglev_typestore()
     samples = [(t, store.deserialize_cdr(data, GAP_MEASUREMENT)) for t, data in client.of("/gap")]
     index = np.array([m.sample_index for _, m in samples])
-    assert np.all(np.diff(index) == 1)  # in-process: every sample, none dropped, in order
+    step = 1 if max_rate_hz == 0 else round(1000 / max_rate_hz)  # samples at 1 kHz per forwarded one
+    assert np.all(np.diff(index) == step)  # in-process: every (kept) sample, none dropped, in order
     log_ns = np.array([t for t, _ in samples])
-    assert np.all(np.abs(log_ns - index * 1_000_000) <= 1_000_000)  # plant time (the latest /clock)
+    assert np.array_equal(log_ns, index * 1_000_000)  # plant time: the sample's own stamp
     assert report["stopped"] and report["samples"] > index[-1]
