@@ -47,7 +47,7 @@ with FoxgloveClient.open(int(sys.argv[1]), retry_s=60) as c:  # (in-process, the
         sys.exit(f"not advertised: {sorted(set(topics) - c.channels.keys())}")
     c.subscribe(*topics)
     print("subscribed", flush=True)
-    while not stop:
+    while not stop and not c.closed:  # (in-process, the server ends with the graph)
         c.pump(0.05)
 print(json.dumps({t: len(c.of(t)) for t in topics}), flush=True)
 """

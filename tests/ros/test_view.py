@@ -137,3 +137,26 @@ def test_up_with_a_view_serves_the_graph_from_its_own_process(max_rate_hz: float
     log_ns = np.array([t for t, _ in samples])
     assert np.array_equal(log_ns, index * 1_000_000)  # plant time: the sample's own stamp
     assert report["stopped"] and report["samples"] > index[-1]
+
+
+def test_a_view_in_a_graph_goes_with_the_graph() -> None:
+    """A view node among a graph's nodes stops its server and its thread when the graph is torn down
+    (``close_graph`` calls ``on_exit``): graph after graph in one process left servers behind."""
+    import threading
+
+    from maglev_experiments.live.bridge import FoxgloveBridge
+    from maglev_experiments.nodes.view import ViewNode
+    from maglev_experiments.rig.graph import GraphOptions, run_graph
+
+    views: list[ViewNode] = []
+
+    def view(context):
+        views.append(ViewNode(port=0, context=context))
+        return views[-1:]
+
+    for _ in range(2):
+        run = run_graph(GraphOptions(duration_s=0.2), extra_nodes=view, wait_for_force=False)
+        assert run.samples >= 200 and not run.faulted
+    assert not [t for t in threading.enumerate() if t.name == "foxglove-flush"]
+    for v in views:  # its port is free again
+        FoxgloveBridge(port=v.bridge.port).close()

@@ -5,9 +5,9 @@ from the graph, :mod:`.bag_source` from a bag.
 
 Messages are sent in batches: :meth:`FoxgloveBridge.forward` only queues (a deque append, well
 under a microsecond, in the publisher's call when the view shares the rig's process), and a thread
-of the bridge hands the queue to the server every :data:`FLUSH_PERIOD_S`. Sent one by one as they
-came, each message woke the server's writer thread (a futex wake and a socket write per message):
-a lock-step graph watched from its own process ran at 0.67 of its unwatched rate (bench_view).
+of the bridge hands the queue to the server every :data:`FLUSH_PERIOD_S` (and sleeps while nobody
+watches). Sent one by one as they came, each message woke the server's writer thread: a lock-step
+graph watched from its own process ran at 0.67 of its unwatched rate (bench_view).
 
 Subscriptions follow the clients: :meth:`FoxgloveBridge.wanted` is the set of topics some client
 subscribes to now, and ``on_demand`` is called (from the server's thread) whenever it changes, so
@@ -36,9 +36,14 @@ __all__ = [
 
 SCHEMA_ENCODING = "ros2msg"
 MESSAGE_ENCODING = "cdr"
-#: How often the queued messages go to the server, s: a live plot cannot show a 5 ms delay, and a
-#: batch wakes the server's writer once, not once a message.
-FLUSH_PERIOD_S = 0.005
+#: How often the queued messages go to the server, s: 25 batches a second, a live plot's frame rate.
+#: Each batch wakes the server's writer once, not once a message, and each takes the GIL once: in a
+#: rig's process a flush every 5 ms held the lock-step graph to 0.81-0.90 of its speed, every 50 ms
+#: to 0.87-0.94 (bench_view's in-process way, thinned to 200 Hz).
+FLUSH_PERIOD_S = 0.04
+#: Messages the server queues per client before it drops the oldest: a batch at full rate (5 topics
+#: of a 9 kHz lock-step graph: 1,800 in 40 ms) must fit, with room for a client a little behind.
+CLIENT_BACKLOG = 16384
 #: Plant time goes to the clients at most once per this much wall time (ns): the app's clock and
 #: playhead need no more than its frame rate, and a 10 kHz /clock sent on would double the traffic.
 TIME_INTERVAL_NS = 10_000_000
@@ -98,10 +103,11 @@ class FoxgloveBridge:
         self.forwarded = 0
         self._queue: deque[tuple[str, bytes, int]] = deque()
         self._closing = threading.Event()
+        self._watched = threading.Event()  # set while some client subscribes to something
         self.server = foxglove.start_server(
             name=name, host=host, port=int(port), capabilities=[Capability.Time],
             supported_encodings=[MESSAGE_ENCODING], server_listener=_Listener(self), context=self._context,
-            playback_time_range=playback_time_range)
+            playback_time_range=playback_time_range, message_backlog_size=CLIENT_BACKLOG)
         self._flusher = threading.Thread(target=self._flush_until_closed, name="foxglove-flush", daemon=True)
         self._flusher.start()
 
@@ -134,8 +140,10 @@ class FoxgloveBridge:
 
     def forward(self, topic: str, data: bytes, log_time_ns: int) -> None:
         """Queue one message's CDR bytes on ``topic`` (advertised) for its subscribed clients; sent
-        within :data:`FLUSH_PERIOD_S`, in the order queued (thread-safe)."""
-        self._queue.append((topic, data, log_time_ns))
+        within :data:`FLUSH_PERIOD_S`, in the order queued (thread-safe). While no client subscribes
+        to anything the message is dropped: nobody would get it, and a queue nobody drains grows."""
+        if self._watched.is_set():
+            self._queue.append((topic, data, log_time_ns))
 
     def flush(self) -> int:
         """Send what is queued now; how many messages that was."""
@@ -148,8 +156,11 @@ class FoxgloveBridge:
         return sent
 
     def _flush_until_closed(self) -> None:
-        while not self._closing.wait(FLUSH_PERIOD_S):
-            self.flush()
+        # Asleep while nobody watches (a thread that wakes takes the GIL from a rig in this process)
+        while not self._closing.is_set():
+            self._watched.wait()
+            if not self._closing.wait(FLUSH_PERIOD_S):
+                self.flush()
 
     def set_time(self, time_ns: int, *, wall_ns: int | None = None, force: bool = False) -> bool:
         """Tell the clients the plant time ``time_ns``, at most once per :data:`TIME_INTERVAL_NS` of wall
@@ -162,8 +173,11 @@ class FoxgloveBridge:
         return True
 
     def close(self) -> None:
-        """Send what is queued, then stop the server (clients are disconnected)."""
+        """Send what is queued, then stop the server (clients are disconnected); again: no-op."""
+        if self._closing.is_set():
+            return
         self._closing.set()
+        self._watched.set()  # (wakes a flusher asleep on it)
         self._flusher.join()
         self.flush()
         for channel in self._channels.values():
@@ -181,5 +195,9 @@ class FoxgloveBridge:
             before = self._subscribers.get(topic, 0) > 0
             self._subscribers[topic] = max(0, self._subscribers.get(topic, 0) + step)
             changed = before != (self._subscribers[topic] > 0)
+            if any(n > 0 for n in self._subscribers.values()):
+                self._watched.set()
+            else:
+                self._watched.clear()
         if changed and self._on_demand is not None:
             self._on_demand()

@@ -36,6 +36,7 @@ class FoxgloveClient:
     received: list[tuple[str, int, bytes]] = field(default_factory=list)  # (topic, log_time_ns, payload)
     times_ns: list[int] = field(default_factory=list)
     _subscriptions: dict[int, str] = field(default_factory=dict)
+    closed: bool = False  # the server closed the connection
 
     @classmethod
     @contextlib.contextmanager
@@ -58,10 +59,16 @@ class FoxgloveClient:
             yield cls(ws)
 
     def pump(self, timeout_s: float) -> bool:
-        """Handle one frame if one comes within ``timeout_s``; False if none came."""
+        """Handle one frame if one comes within ``timeout_s``; False if none came (or the server has
+        gone: :attr:`closed`)."""
+        if self.closed:
+            return False
         try:
             frame = self.ws.recv(timeout=timeout_s)
         except TimeoutError:
+            return False
+        except ConnectionClosed:
+            self.closed = True
             return False
         if isinstance(frame, str):
             op = json.loads(frame)
@@ -83,12 +90,9 @@ class FoxgloveClient:
         deadline = time.monotonic() + timeout_s
         while not predicate(self):
             left = deadline - time.monotonic()
-            if left <= 0:
+            if left <= 0 or self.closed:
                 return False
-            try:
-                self.pump(min(left, 0.5))
-            except ConnectionClosed:
-                return predicate(self)
+            self.pump(min(left, 0.5))
         return True
 
     def subscribe(self, *topics: str) -> None:

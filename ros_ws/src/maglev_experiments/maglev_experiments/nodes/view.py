@@ -179,9 +179,14 @@ class ViewNode(Node):
             return True
         return False
 
-    def close(self) -> None:
-        """Stop reading, stop the server, then the node."""
+    def on_exit(self) -> None:
+        """Stop reading and stop the server (idempotent): what ``ros_spin.close_graph`` calls on every
+        node of a graph before it destroys them, so a view in a rig's process goes with the rig."""
         for topic in sorted(self._subscriptions_by_topic):
             self._stop_reading(topic)
         self.bridge.close()
+
+    def close(self) -> None:
+        """:meth:`on_exit`, then the node."""
+        self.on_exit()
         self.destroy_node()
