@@ -85,7 +85,10 @@ def test_view_beside_a_running_rig_forwards_live_gap_samples_in_plant_time(procs
     assert np.all(np.abs(log_ns - stamps) <= 50_000_000), np.abs(log_ns - stamps).max()
     gaps = np.array([m.gap_m[0] for _, m in samples])
     assert np.all((gaps > 1e-3) & (gaps < 2e-2))  # a levitating ball, in m
-    assert max(client.times_ns) <= stamps.max() + 50_000_000  # the clients' clock is plant time too
+    # the clients' clock is plant time too (not the wall clock's 1.8e18 ns), and never runs back; it may
+    # lead the gap samples taken so far by what /clock's reader got ahead of gap's
+    times = np.array(client.times_ns)
+    assert np.all(np.diff(times) >= 0) and times.max() <= stamps.max() + 1_000_000_000
     assert {"/gap", "/clock", "/coil_command", "/coil_current"} <= set(report["topics"])
     assert report["forwarded"] >= len(samples) and report["stopped"] and not report["skipped"]
 

@@ -39,6 +39,7 @@ def test_a_topic_is_advertised_with_its_ros2msg_schema_and_forwarded_as_cdr(brid
         assert client.wait_for(lambda c: c.of("/clock") and c.times_ns, 10)
         assert client.of("/clock") == [(1_250_000_000, data)]  # the bytes as they came, in plant time
         assert client.times_ns == [1_250_000_000]
+        assert bridge.forwarded == 1  # messages, not the time that went out between them
         store = maglev_typestore()
         assert store.deserialize_cdr(client.of("/clock")[0][1], CLOCK).clock.nanosec == 250_000_000
         bridge.changed.clear()

@@ -68,7 +68,8 @@ def build_parser(command: str | None = None) -> ArgumentParser:
     parser = ArgumentParser(
         prog="maglev",
         description="ROS 2 toolkit for magnetic levitation rigs: bring up plant and controller, switch laws, "
-        "linearise, run experiments, analyse bags, compute periodic orbits, design robust controllers, "
+        "linearise, run experiments, analyse and play bags, watch it live in Foxglove, compute periodic orbits, "
+        "design robust controllers, "
         "run randomised trials, reproduce the papers.",
     )
     parser.add_argument("--version", action="version", version=f"maglev {__version__}")

@@ -101,7 +101,7 @@ class FoxgloveBridge:
         self._on_demand = on_demand
         self._time_sent_wall_ns = 0
         self.forwarded = 0
-        self._queue: deque[tuple[str, bytes, int]] = deque()
+        self._queue: deque[tuple[Callable[[bytes, int, None], None], bytes, int]] = deque()
         self._closing = threading.Event()
         self._watched = threading.Event()  # set while some client subscribes to something
         self.server = foxglove.start_server(
@@ -142,16 +142,27 @@ class FoxgloveBridge:
         """Queue one message's CDR bytes on ``topic`` (advertised) for its subscribed clients; sent
         within :data:`FLUSH_PERIOD_S`, in the order queued (thread-safe). While no client subscribes
         to anything the message is dropped: nobody would get it, and a queue nobody drains grows."""
-        if self._watched.is_set():
-            self._queue.append((topic, data, log_time_ns))
+        self.sender(topic)(data, log_time_ns)
+
+    def sender(self, topic: str) -> Callable[[bytes, int], None]:
+        """:meth:`forward` for one topic, as a function of ``(data, log_time_ns)``: what a source calls
+        per message (in a rig's process, inside the publishing call), so it does no more than it must."""
+        log = self._channels[topic].base.log  # (the SDK channel's own sender: Channel.log type-checks first)
+        watched, append = self._watched.is_set, self._queue.append
+
+        def send(data: bytes, log_time_ns: int) -> None:
+            if watched():
+                append((log, data, log_time_ns))
+
+        return send
 
     def flush(self) -> int:
-        """Send what is queued now; how many messages that was."""
-        queue, channels, sent = self._queue, self._channels, 0
+        """Send what is queued now (messages, and the times between them); how many messages that was."""
+        queue, sent, tick = self._queue, 0, self._broadcast_time
         while queue:
-            topic, data, log_time_ns = queue.popleft()
-            channels[topic].log(data, log_time=log_time_ns)
-            sent += 1
+            log, data, log_time_ns = queue.popleft()
+            log(data, log_time_ns, None)
+            sent += log != tick  # (bound methods: equal, never identical)
         self.forwarded += sent
         return sent
 
@@ -169,8 +180,14 @@ class FoxgloveBridge:
         if not force and now - self._time_sent_wall_ns < TIME_INTERVAL_NS:
             return False
         self._time_sent_wall_ns = now
-        self.server.broadcast_time(int(time_ns))
+        if self._watched.is_set():  # in the queue: the clients' clock never runs ahead of their data
+            self._queue.append((self._broadcast_time, b"", int(time_ns)))
+        else:
+            self.server.broadcast_time(int(time_ns))
         return True
+
+    def _broadcast_time(self, _data: bytes, time_ns: int, _sink: None) -> None:
+        self.server.broadcast_time(time_ns)
 
     def close(self) -> None:
         """Send what is queued, then stop the server (clients are disconnected); again: no-op."""

@@ -31,7 +31,6 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from maglev_experiments.bags.errors import UnknownTypeError
-from maglev_experiments.bags.recorder import leading_stamp_ns
 from maglev_experiments.bags.typestore import maglev_typestore, message_definition
 from maglev_experiments.live import DEFAULT_HOST, DEFAULT_PORT
 from maglev_experiments.live.bridge import FoxgloveBridge
@@ -47,7 +46,7 @@ DISCOVERY_PERIOD_S = 0.5
 DEMAND_PERIOD_S = 0.05
 #: Messages a subscription queues while the node is busy (best effort: older ones are dropped).
 VIEW_DEPTH = 1000
-_CLOCK = struct.Struct("<iI")  # rosgraph_msgs/Clock after the 4-byte CDR encapsulation header
+_CLOCK = struct.Struct("<iI")  # a leading builtin_interfaces/Time (Clock, a header's stamp) after the CDR header
 
 
 def view_qos() -> QoSProfile:
@@ -149,21 +148,35 @@ class ViewNode(Node):
             self.destroy_subscription(reader)
 
     def _forwarder(self, topic: str) -> Any:
-        forward, interval = self.bridge.forward, self._min_interval_ns
-        time_of = (leading_stamp_ns if self.bridge.advertised[topic].msgtype in PLANT_STAMPED_TYPES
-                   else lambda _data: self.now_ns())  # a plant stamp is exact, /clock or not
+        """The callback of one topic: a plant stamp (per-sample data, events) is its exact log time,
+        /clock or not; anything else logs at :meth:`now_ns`. Lean: in a rig's process it runs inside
+        the publishing call of every sample."""
+        send, interval, now_ns = self.bridge.sender(topic), self._min_interval_ns, self.now_ns
+        stamped = self.bridge.advertised[topic].msgtype in PLANT_STAMPED_TYPES
+        unpack = _CLOCK.unpack_from  # (the stamp leads the message: builtin_interfaces/Time after the header)
         if not interval:
+            if stamped:
+                def every_stamped(data: bytes) -> None:
+                    sec, nanosec = unpack(data, 4)
+                    send(data, sec * 1_000_000_000 + nanosec)
+
+                return every_stamped
+
             def every(data: bytes) -> None:
-                forward(topic, data, time_of(data))
+                send(data, now_ns())
 
             return every
         due = [0]
 
         def thinned(data: bytes) -> None:
-            t = time_of(data)
+            if stamped:
+                sec, nanosec = unpack(data, 4)
+                t = sec * 1_000_000_000 + nanosec
+            else:
+                t = now_ns()
             if t >= due[0] or t < due[0] - interval:  # (a plant time that went back: a new run)
                 due[0] = t + interval
-                forward(topic, data, t)
+                send(data, t)
 
         return thinned
 
