@@ -95,6 +95,7 @@ class FoxgloveBridge:
         self.host = host
         self._context = Context()  # this bridge's channels and server only (not the SDK's global context)
         self._channels: dict[str, Channel] = {}
+        self._senders: dict[str, Callable[[bytes, int], None]] = {}
         self._advertised: dict[str, AdvertisedTopic] = {}
         self._subscribers: dict[str, int] = {}
         self._lock = threading.Lock()
@@ -147,6 +148,9 @@ class FoxgloveBridge:
     def sender(self, topic: str) -> Callable[[bytes, int], None]:
         """:meth:`forward` for one topic, as a function of ``(data, log_time_ns)``: what a source calls
         per message (in a rig's process, inside the publishing call), so it does no more than it must."""
+        known = self._senders.get(topic)
+        if known is not None:
+            return known
         log = self._channels[topic].base.log  # (the SDK channel's own sender: Channel.log type-checks first)
         watched, append = self._watched.is_set, self._queue.append
 
@@ -154,6 +158,7 @@ class FoxgloveBridge:
             if watched():
                 append((log, data, log_time_ns))
 
+        self._senders[topic] = send
         return send
 
     def flush(self) -> int:
