@@ -14,6 +14,7 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
+import rclpy
 from node_processes import LOCKSTEP_RIG, START_TIMEOUT_S, python_module, stop_and_time
 
 from maglev_experiments.bags import write_arrays_bag
@@ -71,7 +72,11 @@ def test_view_beside_a_running_rig_forwards_live_gap_samples_in_plant_time(procs
                                    START_TIMEOUT_S), client.channels.keys()
             assert client.channels["/gap"]["schemaName"] == GAP_MEASUREMENT
             client.subscribe("/gap", "/clock")
-            assert client.wait_for(lambda c: len(c.of("/gap")) >= 200 and c.times_ns, START_TIMEOUT_S)
+            got = client.wait_for(lambda c: len(c.of("/gap")) >= 200 and c.times_ns, START_TIMEOUT_S)
+            if not got:
+                view.kill()
+                raise AssertionError(f"gap {len(client.of('/gap'))}, clock {len(client.of('/clock'))}, times "
+                                     f"{len(client.times_ns)}, closed {client.closed}; view: {view.communicate()}")
         report = finish(view)
     store = maglev_typestore()
     samples = [(t, store.deserialize_cdr(data, GAP_MEASUREMENT)) for t, data in client.of("/gap")]
@@ -163,3 +168,32 @@ def test_a_view_in_a_graph_goes_with_the_graph() -> None:
     assert not [t for t in threading.enumerate() if t.name == "foxglove-flush"]
     for v in views:  # its port is free again
         FoxgloveBridge(port=v.bridge.port).close()
+
+
+def test_a_silent_subscription_with_publishers_is_made_again(ros_context) -> None:
+    """A watched per-sample topic whose publisher is matched but whose subscription hears nothing
+    gets a new subscription (a subscription made while the executor spun once never delivered)."""
+    from maglev_interfaces.msg import GapMeasurement
+
+    from maglev_experiments.nodes.view import ViewNode
+    from maglev_plant.ros_spin import make_executor, spin_until
+
+    view = ViewNode(port=0, context=ros_context)
+    quiet = rclpy.create_node("quiet_plant", context=ros_context)
+    quiet.create_publisher(GapMeasurement, "/gap", 10)  # matched, never publishes
+    executor = make_executor(ros_context)
+    executor.add_node(view)
+    executor.add_node(quiet)
+    try:
+        assert spin_until(executor, lambda: "/gap" in view.bridge.advertised, timeout_s=START_TIMEOUT_S)
+        with FoxgloveClient.open(view.bridge.port) as client:
+            assert client.wait_for(lambda c: "/gap" in c.channels, START_TIMEOUT_S)
+            client.subscribe("/gap")
+            assert spin_until(executor, lambda: "/gap" in view._renewed, timeout_s=START_TIMEOUT_S)
+            assert "/gap" in view.watched  # subscribed again, not dropped
+    finally:
+        executor.remove_node(view)
+        executor.remove_node(quiet)
+        executor.shutdown()
+        view.close()
+        quiet.destroy_node()

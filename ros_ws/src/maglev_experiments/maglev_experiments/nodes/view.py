@@ -44,6 +44,8 @@ CLOCK_MSGTYPE = "rosgraph_msgs/msg/Clock"
 DISCOVERY_PERIOD_S = 0.5
 #: How often the node looks whether the clients' subscriptions changed, s.
 DEMAND_PERIOD_S = 0.05
+#: A per-sample topic's subscription with matched publishers that heard nothing this long is made again, s.
+SILENT_SUBSCRIPTION_S = 2.0
 #: Messages a subscription queues while the node is busy (best effort: older ones are dropped).
 VIEW_DEPTH = 1000
 _CLOCK = struct.Struct("<iI")  # a leading builtin_interfaces/Time (Clock, a header's stamp) after the CDR header
@@ -78,6 +80,10 @@ class ViewNode(Node):
         self._forward_clock = False
         self._clock_ns: int | None = None
         self._clock_next_ns = 0
+        #: DDS-read per-sample topics: (subscription, [messages heard], count at the last check)
+        self._dds_heard: dict[str, tuple[Any, list[int], int]] = {}
+        self._next_health_check = 0.0
+        self._renewed: set[str] = set()
         self._local = local_delivery(self.context)
         #: Topics found but not offered, with the reason (a type without a definition here).
         self.skipped: dict[str, str] = {}
@@ -111,6 +117,26 @@ class ViewNode(Node):
         if self._demand_changed.is_set():
             self._demand_changed.clear()
             self._follow_demand()
+        now = time.monotonic()
+        if now >= self._next_health_check:
+            self._next_health_check = now + SILENT_SUBSCRIPTION_S
+            self._renew_silent_subscriptions()
+
+    def _renew_silent_subscriptions(self) -> None:
+        """Make again a per-sample topic's DDS subscription that has matched publishers and has heard
+        nothing for :data:`SILENT_SUBSCRIPTION_S`: twice in about seventy test runs here (loaded
+        machine) such a subscription, made while the executor spun, never delivered, while ``/clock``'s,
+        made in the same callback, did. A rig whose samples stop just gets its subscriptions renewed."""
+        for topic, (sub, heard, last) in list(self._dds_heard.items()):
+            if heard[0] == last and sub.get_publisher_count() > 0:
+                if topic not in self._renewed:  # (once: a held lock-step rig is silent for good reason)
+                    self.get_logger().info(f"{topic}: matched publishers but nothing heard for "
+                                           f"{SILENT_SUBSCRIPTION_S:g} s; subscribing again")
+                self._renewed.add(topic)
+                self._stop_reading(topic)
+                self._follow_demand()
+            elif topic in self._dds_heard:
+                self._dds_heard[topic] = (sub, heard, heard[0])
 
     def now_ns(self) -> int:
         """The log time of a message received now: the latest plant time, wall time before any."""
@@ -134,12 +160,23 @@ class ViewNode(Node):
             else:
                 known = self.bridge.advertised.get(topic)
                 msgtype = known.msgtype if known is not None else CLOCK_MSGTYPE  # (/clock, not found yet)
-                self._subscriptions_by_topic[topic] = self.create_subscription(
-                    message_class(msgtype), topic, callback, view_qos(), raw=True)
+                heard = [0]
+
+                def counted(data: bytes, callback: Any = callback, heard: list[int] = heard) -> None:
+                    heard[0] += 1
+                    callback(data)
+
+                per_sample = msgtype in PLANT_STAMPED_TYPES
+                sub = self.create_subscription(message_class(msgtype), topic, counted if per_sample else callback,
+                                               view_qos(), raw=True)
+                self._subscriptions_by_topic[topic] = sub
+                if per_sample:
+                    self._dds_heard[topic] = (sub, heard, -1)
         for topic in sorted(self._subscriptions_by_topic.keys() - reading):
             self._stop_reading(topic)
 
     def _stop_reading(self, topic: str) -> None:
+        self._dds_heard.pop(topic, None)
         reader = self._subscriptions_by_topic.pop(topic)
         if callable(reader):
             with self._local.sample_lock:
