@@ -26,7 +26,8 @@ from collections.abc import Callable, Iterator
 from typing import IO, Any
 
 __all__ = [
-    "MIN_ETA_FRACTION", "MIN_ETA_WALL_S", "ProgressLine", "continuation_progress", "iteration_progress",
+    "MIN_ETA_FRACTION", "MIN_ETA_WALL_S", "ProgressLine", "continuation_bar", "continuation_progress", "iteration_bar",
+    "iteration_progress",
     "progress_enabled", "progress_policy",
 ]
 
@@ -169,3 +170,18 @@ def continuation_progress(line: ProgressLine, label: str, unit: str = "Hz") -> C
         line.update(f"{label} {period}T at {point.lam:.6g} {unit}", points, None)
 
     return show
+
+
+@contextlib.contextmanager
+def iteration_bar(label: str) -> Iterator[Callable[[Any, int], None]]:
+    """A bar of its own for one synthesis:
+    ``with iteration_bar("dk") as callback: dk_iteration(problem, callback=callback)``."""
+    with ProgressLine(unit="iterations") as line:
+        yield iteration_progress(line, label)
+
+
+@contextlib.contextmanager
+def continuation_bar(label: str, unit: str = "Hz") -> Iterator[Callable[[int, Any], None]]:
+    """A bar of its own for one continuation (see :func:`continuation_progress`)."""
+    with ProgressLine(unit="points") as line:
+        yield continuation_progress(line, label, unit)

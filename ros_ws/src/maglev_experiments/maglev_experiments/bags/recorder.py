@@ -52,14 +52,15 @@ INBOX_BATCH = 512
 #: Messages held before the first plant time is known; past it the bag logs receive time.
 EARLY_LIMIT = 20_000
 LogTime = Literal["plant", "receive"]
-_STAMP = struct.Struct("<iI")  # builtin_interfaces/Time: int32 sec, uint32 nanosec
+#: builtin_interfaces/Time (int32 sec, uint32 nanosec), read at offset 4 by :func:`leading_stamp_ns`.
+LEADING_STAMP = struct.Struct("<iI")
 
 
 def leading_stamp_ns(data: bytes | memoryview) -> int:
     """The ``builtin_interfaces/Time`` a serialized message starts with, ns: ``header.stamp`` of a
     message whose first field is its header, ``clock`` of ``rosgraph_msgs/Clock`` (after the 4-byte
     little-endian CDR encapsulation header, aligned as it is)."""
-    sec, nanosec = _STAMP.unpack_from(data, 4)
+    sec, nanosec = LEADING_STAMP.unpack_from(data, 4)
     return sec * 1_000_000_000 + nanosec
 
 

@@ -33,7 +33,7 @@ from maglev_experiments.cli.common import (
     output_file,
     progress_option,
 )
-from maglev_experiments.progress import ProgressLine, iteration_progress
+from maglev_experiments.progress import iteration_bar
 
 
 def mu_bounds_file(npz: Path, blocks: str) -> dict[str, Any]:
@@ -93,9 +93,9 @@ def mu_design(
     if not out.absolute().parent.is_dir():
         raise CliError(f"--out {out}: no directory {out.absolute().parent}")
 
-    with ProgressLine(unit="iterations") as line:
+    with iteration_bar(f"{method} {problem}") as callback:
         res = design_controller_file(problem, method, out, fit_order=order, reduce_to=reduce_to,
-                                     max_iter=max_iter, callback=iteration_progress(line, f"{method} {problem}"))
+                                     max_iter=max_iter, callback=callback)
     if not res.get("success"):
         raise CliError(f"design of {problem} by {method} failed: {res.get('message')}")
     return res

@@ -23,7 +23,7 @@ from maglev_experiments.cli.common import (
     real,
     split_law_settings,
 )
-from maglev_experiments.progress import ProgressLine, continuation_progress
+from maglev_experiments.progress import continuation_bar
 from maglev_experiments.simulation.orbits import (
     DiagramOptions,
     LoopSpec,
@@ -89,9 +89,8 @@ def response_curve_command(
     spec: LoopSpec, freq_hz: tuple[float, float], period: int, plots: Path | None
 ) -> dict[str, Any]:
     """Branches (up to ``period``-T by period-doubling branch switching) and bifurcations over ``freq_hz``."""
-    with ProgressLine(unit="points") as line:
-        curve = response_curve(build_loop(spec), *freq_hz, max_period=period,
-                               callback=continuation_progress(line, "response curve"))
+    with continuation_bar("response curve") as callback:
+        curve = response_curve(build_loop(spec), *freq_hz, max_period=period, callback=callback)
     out = curve.to_dict()
     if plots is not None:
         out["files"] = [

@@ -21,7 +21,6 @@ DDS: the same bytes, inside the publishing call, for a fraction of a DDS deliver
 from __future__ import annotations
 
 import math
-import struct
 import threading
 import time
 from typing import Any
@@ -31,6 +30,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from maglev_experiments.bags.errors import UnknownTypeError
+from maglev_experiments.bags.recorder import LEADING_STAMP, leading_stamp_ns
 from maglev_experiments.bags.typestore import maglev_typestore, message_definition
 from maglev_experiments.live import DEFAULT_HOST, DEFAULT_PORT
 from maglev_experiments.live.bridge import FoxgloveBridge
@@ -48,19 +48,12 @@ DEMAND_PERIOD_S = 0.05
 SILENT_SUBSCRIPTION_S = 2.0
 #: Messages a subscription queues while the node is busy (best effort: older ones are dropped).
 VIEW_DEPTH = 1000
-_CLOCK = struct.Struct("<iI")  # a leading builtin_interfaces/Time (Clock, a header's stamp) after the CDR header
 
 
 def view_qos() -> QoSProfile:
     """Best-effort, volatile, keep-last :data:`VIEW_DEPTH`: compatible with every publisher."""
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=VIEW_DEPTH,
                       reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE)
-
-
-def clock_ns(data: bytes) -> int:
-    """Plant time (ns) of a serialized ``rosgraph_msgs/Clock``."""
-    sec, nanosec = _CLOCK.unpack_from(data, 4)
-    return sec * 1_000_000_000 + nanosec
 
 
 class ViewNode(Node):
@@ -190,7 +183,7 @@ class ViewNode(Node):
         the publishing call of every sample."""
         send, interval, now_ns = self.bridge.sender(topic), self._min_interval_ns, self.now_ns
         stamped = self.bridge.advertised[topic].msgtype in PLANT_STAMPED_TYPES
-        unpack = _CLOCK.unpack_from  # (the stamp leads the message: builtin_interfaces/Time after the header)
+        unpack = LEADING_STAMP.unpack_from  # (leading_stamp_ns without a call: this runs every sample)
         if not interval:
             if stamped:
                 def every_stamped(data: bytes) -> None:
@@ -218,7 +211,7 @@ class ViewNode(Node):
         return thinned
 
     def _on_clock(self, data: bytes) -> None:
-        self._clock_ns = t = clock_ns(data)
+        self._clock_ns = t = leading_stamp_ns(data)
         self.bridge.set_time(t)
         if self._forward_clock and (not self._min_interval_ns or self._clock_due(t)):
             self.bridge.forward(CLOCK_TOPIC, data, t)

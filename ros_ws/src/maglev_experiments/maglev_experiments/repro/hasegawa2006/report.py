@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from maglev_experiments.progress import ProgressLine, iteration_progress
+from maglev_experiments.progress import iteration_bar
 from maglev_experiments.repro.hasegawa2006 import cases as hc
 from maglev_experiments.repro.hasegawa2006 import problem as hz
 from maglev_experiments.repro.hasegawa2006 import study
@@ -54,9 +54,8 @@ def _designs(out: Path, dk_iterations: int, rate_hz: float) -> tuple[dict[str, A
     path = out / "controllers" / "plate_mu.npz"
     path.parent.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
-    with ProgressLine(unit="iterations") as line:
-        mu = hz.design_plate_mu(path, max_iter=dk_iterations, rate_hz=rate_hz,
-                                callback=iteration_progress(line, "D-K plate mu"))
+    with iteration_bar("D-K plate mu") as callback:
+        mu = hz.design_plate_mu(path, max_iter=dk_iterations, rate_hz=rate_hz, callback=callback)
     info: dict[str, Any] = {
         "success": mu.success, "message": mu.message, "full_order": mu.full_order, "order": mu.order,
         "rs_peak": mu.rs_peak, "rp_peak": mu.rp_peak, "design_s": time.perf_counter() - started,

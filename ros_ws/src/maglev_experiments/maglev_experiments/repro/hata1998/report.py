@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from maglev_experiments.progress import ProgressLine, iteration_progress
+from maglev_experiments.progress import iteration_bar
 
 THESIS_GNOM = {"gain": -28.9, "poles": [-77.8, 77.8, -28.8]}  # eq. (5.6)
 
@@ -58,8 +58,8 @@ def _save(path: Path, problem: Any, k: Any, design: dict[str, Any]) -> str:
 def _design(problem: Any, method: str, **kw: Any) -> Any:
     from maglev_control.robust import get_method
 
-    with ProgressLine(unit="iterations") as line:
-        res = get_method(method).run(problem, callback=iteration_progress(line, f"{method} {problem.name}"), **kw)
+    with iteration_bar(f"{method} {problem.name}") as callback:
+        res = get_method(method).run(problem, callback=callback, **kw)
     if not res.success or res.controller is None:
         raise RuntimeError(f"{method} on {problem.name} failed: {res.message}")
     return res
@@ -127,9 +127,8 @@ def run(out_dir: Path, *, flights: bool = True) -> dict[str, Any]:
     designs["K_mu_mix"] = (st, r.controller, r)
     timings["K_mu_mix"] = time.perf_counter() - t
     t = time.perf_counter()
-    with ProgressLine(unit="iterations") as line:
-        r = dgk_iteration(st, DGKOptions(initial_controller=designs["K_mu"][1]),
-                          callback=iteration_progress(line, f"dgk {st.name}"))
+    with iteration_bar(f"dgk {st.name}") as callback:
+        r = dgk_iteration(st, DGKOptions(initial_controller=designs["K_mu"][1]), callback=callback)
     designs["K_dgk"] = (st, r.controller, r)
     timings["K_dgk"] = time.perf_counter() - t
     t = time.perf_counter()

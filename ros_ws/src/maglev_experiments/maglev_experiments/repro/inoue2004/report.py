@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from maglev_experiments.progress import ProgressLine, continuation_progress
+from maglev_experiments.progress import continuation_bar
 from maglev_experiments.repro.inoue2004.paper import ALPHAS, F0_MAIN_N, F0_SUPER_N, F0S_N, PAPER_ALPHA_LIMIT, PARAMS
 from maglev_experiments.simulation.orbits import (
     Diagram,
@@ -151,9 +151,8 @@ def _fmt(c: list[tuple[float, float]]) -> str:
 
 def _curve(label: str, system: Any, freq_from_hz: float, freq_to_hz: float, **options: Any) -> Any:
     """``response_curve`` with a progress bar (continuation points) named ``label``."""
-    with ProgressLine(unit="points") as line:
-        return response_curve(system, freq_from_hz, freq_to_hz, callback=continuation_progress(line, label),
-                              **options)
+    with continuation_bar(label) as callback:
+        return response_curve(system, freq_from_hz, freq_to_hz, callback=callback, **options)
 
 
 def run(out_dir: str | Path) -> dict[str, Any]:
