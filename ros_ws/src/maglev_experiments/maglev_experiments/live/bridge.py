@@ -19,8 +19,9 @@ from __future__ import annotations
 import threading
 import time
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any
 
 import foxglove
@@ -118,9 +119,10 @@ class FoxgloveBridge:
         return int(self.server.port)
 
     @property
-    def advertised(self) -> dict[str, AdvertisedTopic]:
-        """The topics offered so far, by name."""
-        return dict(self._advertised)
+    def advertised(self) -> Mapping[str, AdvertisedTopic]:
+        """The topics offered so far, by name (a read-only view: the node asks for every topic it
+        finds, twice a second, and copying the table each time was work for nothing)."""
+        return MappingProxyType(self._advertised)
 
     def advertise(self, topic: str, msgtype: str, definition: str) -> AdvertisedTopic:
         """Offer ``topic`` of ``msgtype`` (``pkg/msg/Name``) with its ros2msg ``definition`` (the
