@@ -53,7 +53,7 @@ def test_design_controller_accepts_the_defaults(ball_plant) -> None:
 @pytest.mark.parametrize(
     ("law", "values", "field", "match"),
     [
-        ("pid", {}, "controller", "unknown control law 'pid'; known laws: hinf, lqr, mu, pd"),
+        ("pid", {}, "controller", "unknown control law 'pid'; known laws: hinf, lqr, mu, open_loop, pd"),
         ("pd", {"kp": float("nan")}, "kp", "setting kp: must be finite"),
         ("pd", {"kp": -1368.0}, "kp", "setting kp: -1368.0 is below its minimum 0.0"),
         ("pd", {"kp": 0.0}, "controller", r"nominal loop unstable: .*discrete loop at 1000 Hz UNSTABLE"),

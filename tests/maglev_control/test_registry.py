@@ -53,10 +53,11 @@ class _StaticGap(ControlLaw):
 
 
 def test_builtin_laws_and_unknown_name() -> None:
-    assert list_laws() == ["hinf", "lqr", "mu", "pd"]
-    with pytest.raises(UnknownLawError, match="unknown control law 'pid'; known laws: hinf, lqr, mu, pd") as info:
+    assert list_laws() == ["hinf", "lqr", "mu", "open_loop", "pd"]
+    with pytest.raises(UnknownLawError,
+                       match="unknown control law 'pid'; known laws: hinf, lqr, mu, open_loop, pd") as info:
         get_law("pid")
-    assert isinstance(info.value, KeyError) and info.value.known == ["hinf", "lqr", "mu", "pd"]
+    assert isinstance(info.value, KeyError) and info.value.known == ["hinf", "lqr", "mu", "open_loop", "pd"]
 
 
 def test_a_new_law_is_a_new_class(scratch_registry, inoue_plant) -> None:

@@ -91,5 +91,10 @@ def test_kernel_step_never_returns_nan(name):
 
 
 def test_event_codes_are_the_enum():
-    assert [e.value for e in PlantEvent] == [0, 1, 2, 3]
-    assert [e.name for e in PlantEvent] == ["NONE", "CONTACT", "DROP", "RECOVERED"]
+    from maglev_plant.models import kernels as kn
+
+    kernel_codes = (kn.EVENT_NONE, kn.EVENT_CONTACT, kn.EVENT_DROP, kn.EVENT_RECOVERED)
+    assert [e.value for e in PlantEvent] == [0, 1, 2, 3, 4, 5] and kernel_codes == (0, 1, 2, 3)
+    # the first four are the kernels' codes; the last two only the simulator reports, with a fixture
+    assert [e.name for e in PlantEvent] == ["NONE", "CONTACT", "DROP", "RECOVERED", "FIXTURE_HELD",
+                                            "FIXTURE_RELEASED"]

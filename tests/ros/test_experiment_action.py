@@ -121,8 +121,9 @@ def test_setpoint_change_goes_through_the_controller_parameter(tmp_path) -> None
     bag = tmp_path / "setpoint"
     result = run_experiment("setpoint", params, bag, options())
     assert result.success, result.message
-    applied = result.goals[0].summary["setpoint_changes"]
-    assert applied == [{"sample_index": 300, "setpoint_gap_m": 5.0e-3, "accepted": True, "reason": ""}]
+    applied = result.goals[0].summary["parameter_changes"]
+    assert applied == [{"sample_index": 300, "time_s": 0.3, "node": "controller", "name": "setpoint_gap_m",
+                        "value": 5.0e-3, "accepted": True, "reason": ""}]
     model = load_model("ball_inoue")
     protocol = protocol_from_dict("setpoint", params)
     ref = run_loop(

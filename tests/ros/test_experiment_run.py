@@ -66,7 +66,7 @@ def test_samples_and_switch_rule() -> None:
 def test_setpoint_changes_are_scheduled_in_samples() -> None:
     p = SetpointProtocol(setpoint_gaps_m=(4.1e-3, 5.9e-3), change_times_s=(0.5, 1.25), duration_s=2.0)
     run = ExperimentRun(p, rate_hz=RATE_HZ, start_index=7, reference_gap_m=5e-3)
-    assert run.setpoints == [(507, 4.1e-3), (1257, 5.9e-3)]
+    assert [(k, c.value) for k, c in run.changes] == [(507, 4.1e-3), (1257, 5.9e-3)]
     params = run.metadata_params()
     assert params["setpoint_gaps_m"] == (4.1e-3, 5.9e-3)
 

@@ -80,7 +80,7 @@ def test_describe_shows_the_controller_parameter_with_its_description(controller
     code, out, err = _maglev(capfd, "param", "describe", NODE, "controller", "rate_hz", *CALL_TIMEOUT)
     assert code == 0, err
     assert "Parameter name: controller\n  Type: string\n  Description: Active control law, one of: " in out
-    assert "hinf, lqr, mu, pd" in out
+    assert "hinf, lqr, mu, open_loop, pd" in out
     rate = out[out.index("Parameter name: rate_hz"):]
     assert "Read only: true" in rate and "Min value: 1.0" in rate and "Max value: 1000000.0" in rate
 

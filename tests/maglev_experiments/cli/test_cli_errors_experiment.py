@@ -12,9 +12,15 @@ from types import SimpleNamespace
 import pytest
 from cli_error_helpers import check
 
-from maglev_experiments.cli.experiment import ExperimentProgress, harmonic_shortfall, run_summary
+from maglev_experiments.cli.experiment import (
+    ExperimentProgress,
+    goal_params,
+    harmonic_shortfall,
+    load_params_file,
+    run_summary,
+)
 from maglev_experiments.progress import MIN_ETA_WALL_S, ProgressLine
-from maglev_experiments.protocols import HarmonicProtocol, SweepProtocol
+from maglev_experiments.protocols import HarmonicProtocol, ProtocolError, SweepProtocol
 
 H = ["--param", "freq_hz=25", "--param", "n_periods=10"]
 
@@ -137,3 +143,42 @@ def test_sweep_progress_names_its_step():
     show = ExperimentProgress([sweep], ProgressLine(stream, enabled=True, clock=_Clock()))
     show(0, _feedback(0.4, 14.5, sweep_step=1))
     assert "sweep step 2/3 14.500 Hz" in stream.getvalue()
+
+
+@pytest.mark.parametrize(
+    ("text", "suffix", "names"),
+    [
+        ("gaps_m: [3.0e-3, 8.0]\n", ".yaml", ["--params-file", "gaps_m[1]", "metres"]),
+        ("gaps_m: [3.0e-3]\nstart_voltage_v: [9.0, 45.0]\n", ".yaml",
+         ["--params-file", "start_voltage_v", "one value"]),
+        ("protocol: coil_sine\ngap_m: 5.0e-3\n", ".yaml", ["--params-file", "protocol", "'coil_sine'"]),
+        ("[3.0e-3, 8.0e-3]\n", ".yaml", ["--params-file", "mapping"]),
+        ("gaps_m: [3.0e-3\n", ".yaml", ["--params-file", "not valid YAML"]),
+        ('{"gaps_m": [0.003], "bogus": 1}', ".json", ["--params-file", "bogus", "not a parameter of force_law"]),
+        ('{"gaps_m": ', ".json", ["--params-file", "not valid JSON"]),
+    ],
+)
+def test_a_bad_protocol_file_is_named_with_its_field(text, suffix, names, tmp_path, capsys):
+    path = tmp_path / f"protocol{suffix}"
+    path.write_text(text)
+    bag = tmp_path / "bag"
+    check(["experiment", "force_law", "--model", "ball_hata", "--bag", str(bag), "--params-file", str(path)],
+          [*names, str(path)], capsys)
+    assert not bag.exists()
+
+
+def test_a_missing_protocol_file_is_refused(tmp_path, capsys):
+    check(["experiment", "coil_sine", "--bag", str(tmp_path / "bag"), "--params-file", str(tmp_path / "no.yaml")],
+          ["--params-file", "no such file"], capsys)
+
+
+def test_protocol_file_flags_override_it_and_bare_exponents_are_numbers(tmp_path):
+    path = tmp_path / "sine.yaml"
+    path.write_text("protocol: coil_sine\nfrequencies_hz: [1, 50]\ngap_m: 5e-3\ncycles: 3\n")
+    params = goal_params("coil_sine", ["cycles=4"], '{"amplitude_v": 1.5}', path)
+    assert params == {"frequencies_hz": [1, 50], "gap_m": 5e-3, "cycles": 4, "amplitude_v": 1.5}
+    assert load_params_file(path, "coil_sine")["gap_m"] == 5e-3  # YAML 1.1 reads 5e-3 as text
+    # a bad field given by a flag is the flag's, not the file's
+    with pytest.raises(ProtocolError) as info:
+        goal_params("coil_sine", ["cycles=0"], None, path)
+    assert info.value.field == "cycles"

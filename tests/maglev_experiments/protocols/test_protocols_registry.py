@@ -7,6 +7,8 @@ import json
 import pytest
 
 from maglev_experiments.protocols import (
+    CoilSineProtocol,
+    ForceLawProtocol,
     HarmonicProtocol,
     ImpulseProtocol,
     ProtocolError,
@@ -19,6 +21,8 @@ from maglev_experiments.protocols import (
 )
 
 EXAMPLES = [
+    CoilSineProtocol(frequencies_hz=(1.0, 50.0), cycles=3),
+    ForceLawProtocol(gaps_m=(3e-3, 8e-3), start_voltage_v=(9.0, 45.0), end_voltage_v=5.0),
     HarmonicProtocol(freq_hz=12.2, amplitude_a=1.0, force_constant_n_per_a=1.2, n_periods=40, start_s=0.5),
     ImpulseProtocol(count=2, period_s=0.5),
     SetpointProtocol(setpoint_gaps_m=(4.10e-3, 5.90e-3), change_times_s=(0.5, 1.5)),
@@ -28,7 +32,7 @@ EXAMPLES = [
 
 
 def test_every_protocol_is_registered() -> None:
-    assert list_protocols() == ["harmonic", "impulse", "setpoint", "step", "sweep"]
+    assert list_protocols() == ["coil_sine", "force_law", "harmonic", "impulse", "setpoint", "step", "sweep"]
     for p in EXAMPLES:
         assert get_protocol(p.name) is type(p)
 

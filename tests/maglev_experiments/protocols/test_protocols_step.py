@@ -8,7 +8,13 @@ import random
 import numpy as np
 import pytest
 
-from maglev_experiments.protocols import ImpulseProtocol, ProtocolError, SetpointProtocol, StepProtocol
+from maglev_experiments.protocols import (
+    ImpulseProtocol,
+    ParameterChange,
+    ProtocolError,
+    SetpointProtocol,
+    StepProtocol,
+)
 
 
 def _series(protocol, dt_s: float, attr: str) -> np.ndarray:
@@ -55,10 +61,11 @@ def test_setpoint_changes_hata_table_8_2_1() -> None:
     # Hata Table 8.2.1: set-point changes from 5.00 mm to 4.10 mm and to 5.90 mm.
     protocol = SetpointProtocol(setpoint_gaps_m=(4.10e-3, 5.00e-3, 5.90e-3), change_times_s=(0.5, 2.0, 3.5),
                                 duration_s=5.0)
-    assert protocol.setpoint_changes() == [(0.5, 4.10e-3), (2.0, 5.00e-3), (3.5, 5.90e-3)]
+    assert protocol.parameter_changes() == [ParameterChange(t, "controller", "setpoint_gap_m", g)
+                                            for t, g in ((0.5, 4.10e-3), (2.0, 5.00e-3), (3.5, 5.90e-3))]
     assert protocol.excitation(0.5, 1e-3).force_n == 0.0
     assert protocol.excitation(0.5, 1e-3).actuator_offset == 0.0
-    assert StepProtocol(amplitude=1.0).setpoint_changes() == []
+    assert StepProtocol(amplitude=1.0).parameter_changes() == []
 
 
 @pytest.mark.parametrize(

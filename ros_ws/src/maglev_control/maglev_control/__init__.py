@@ -21,7 +21,16 @@ from maglev_control.errors import (
     UnknownLawError,
 )
 from maglev_control.kernel import ControllerKernelData, controller_step, pack_controller
-from maglev_control.laws import LQRLaw, LQRSettings, PDGains, PDLaw, PDSettings, design_pd_by_lqr
+from maglev_control.laws import (
+    LQRLaw,
+    LQRSettings,
+    OpenLoopLaw,
+    OpenLoopSettings,
+    PDGains,
+    PDLaw,
+    PDSettings,
+    design_pd_by_lqr,
+)
 from maglev_control.registry import ControlLaw, get_law, list_laws, register_law
 from maglev_control.runtime import ControllerRuntime
 from maglev_control.settings import LawSettings, SettingSpec, describe_settings, setting
@@ -29,8 +38,8 @@ from maglev_control.settings import LawSettings, SettingSpec, describe_settings,
 __all__ = [
     "ControlLaw", "ControllerDimensionError", "ControllerKernelData", "ControllerRejected",
     "ControllerRuntime", "LQRLaw", "LQRSettings", "LawDesignError", "LawRegistrationError", "LawSettings",
-    "LinearController", "MaglevControlError", "MeasurementError", "PDGains", "PDLaw", "PDSettings",
-    "SettingSpec", "SettingsError", "StabilityReport", "SwitchReport", "UnknownLawError",
+    "LinearController", "MaglevControlError", "MeasurementError", "OpenLoopLaw", "OpenLoopSettings", "PDGains",
+    "PDLaw", "PDSettings", "SettingSpec", "SettingsError", "StabilityReport", "SwitchReport", "UnknownLawError",
     "check_nominal_stability", "closed_loop", "controller_step", "describe_settings", "design_controller",
     "design_pd_by_lqr", "get_law", "list_laws", "pack_controller", "register_law", "setting",
     "validate_controller",

@@ -139,11 +139,12 @@ def check_nominal_stability(plant: LinearModel, controller: LinearController) ->
 
 
 def validate_controller(
-    plant: LinearModel, controller: LinearController, dt_s: float | None = None
+    plant: LinearModel, controller: LinearController, dt_s: float | None = None, *, require_stable: bool = True
 ) -> StabilityReport:
     """Accept ``controller`` for ``plant`` at the node's period ``dt_s`` or raise ControllerRejected.
 
-    Rejects a period other than ``dt_s``, a size mismatch, non-finite entries and an unstable
+    Rejects a period other than ``dt_s``, a size mismatch, non-finite entries and (unless
+    ``require_stable`` is False: a law that does not stabilise by design, ``open_loop``) an unstable
     discrete nominal loop. Returns the :class:`StabilityReport` of an accepted controller.
     """
     if dt_s is not None and not np.isclose(controller.dt_s, dt_s, rtol=1e-9, atol=0.0):
@@ -157,7 +158,7 @@ def validate_controller(
         report = check_nominal_stability(plant, controller)
     except ControllerDimensionError as err:
         raise ControllerRejected(str(err), field=err.name) from None
-    if not report.stable_discrete:
+    if require_stable and not report.stable_discrete:
         raise ControllerRejected(f"nominal loop unstable: {report.message}", field="controller")
     return report
 
@@ -175,7 +176,8 @@ def design_controller(
     names the culprit; ``reject=False`` lets the law's own error through (UnknownLawError,
     SettingsError, LawDesignError, ...), for library callers that tell them apart.
     ``validate=False`` (the orbit studies, which follow a loop past where the node would accept
-    it) skips :func:`validate_controller`; the report is then None.
+    it) skips :func:`validate_controller`; the report is then None. A law whose ``stabilising`` is
+    False (``open_loop``) is validated without requiring a stable nominal loop.
     """
     try:
         law = get_law(law_name)
@@ -192,4 +194,5 @@ def design_controller(
         if not reject:
             raise
         raise ControllerRejected(f"law {law_name!r} cannot be designed: {err}", field="controller") from None
-    return controller, (validate_controller(plant, controller, dt_s) if validate else None)
+    report = validate_controller(plant, controller, dt_s, require_stable=law.stabilising) if validate else None
+    return controller, report

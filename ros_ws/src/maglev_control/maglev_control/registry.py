@@ -28,11 +28,14 @@ class ControlLaw(abc.ABC):
     Implementers set ``name`` (the value of the node's ``controller`` parameter),
     ``settings_type`` (a frozen :class:`LawSettings` dataclass), ``description``, and implement
     ``_design``. They may override :meth:`default_settings` when defaults depend on the plant.
+    ``stabilising`` False marks a law that is not meant to stabilise the plant (``open_loop``):
+    :func:`~maglev_control.design.design_controller` then accepts it without a stable nominal loop.
     """
 
     name: ClassVar[str]
     settings_type: ClassVar[type[LawSettings]]
     description: ClassVar[str] = ""
+    stabilising: ClassVar[bool] = True
 
     @classmethod
     def default_settings(cls, plant: LinearModel | None = None) -> LawSettings:

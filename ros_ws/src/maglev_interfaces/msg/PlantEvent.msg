@@ -14,6 +14,11 @@ uint8 PEER_RETURNED=7
 uint8 SECOND_PLANT=8
 # Realtime: the plant cannot hold its rate (samples computed later than one period, see /diagnostics).
 uint8 BEHIND_SCHEDULE=9
+# A fixture (Hata's shim, the plant's fixture_gap_m) is engaged: the body came against the shim
+# (FIXTURE_HELD) or left it (FIXTURE_RELEASED: the drop-off, the magnetic force fell below the
+# weight). Neither is a fault; landing on the fixture's floor is silent.
+uint8 FIXTURE_HELD=10
+uint8 FIXTURE_RELEASED=11
 std_msgs/Header header
 uint64 sample_index
 uint8 kind

@@ -15,6 +15,7 @@ class ParameterError(MaglevPlantError, ValueError):
 
     def __init__(self, field: str, message: str, *, source: str | None = None) -> None:
         self.field = field
+        self.message = message
         self.source = source
         where = f" in {source}" if source else ""
         super().__init__(f"{field}{where}: {message}")

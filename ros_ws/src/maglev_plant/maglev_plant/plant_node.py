@@ -18,6 +18,18 @@ and counts the samples it computed late (:mod:`maglev_plant.realtime`, published
 
 The plant holds the rig's claim (:mod:`maglev_plant.rig_claim_ros`): a second plant on the same
 domain and namespace is a SECOND_PLANT event in both, and the one that started later stops.
+
+Identification (Hata 1998 ch. 5; ``PlantSimulator.set_fixture``, ``set_series_resistance`` and
+``MeasurementNoise`` in :mod:`maglev_plant.simulator`):
+``fixture_gap_m`` (0 = none) engages a fixture, seating the body on its shim (each time it is set, also
+to the same value), and ``fixture_travel_m`` is the fall to its floor (set while a fixture is engaged,
+it re-engages it, seating the body again); ``series_resistor_ohm`` puts a resistor in series with a
+voltage-driven coil; ``gap_noise_m``, ``current_noise_a`` and ``noise_seed`` (read-only) add seeded
+sensor noise. A change is validated in the on-set callback (a rejected one changes nothing and its
+reason names the parameter) and applied there between two samples: before the next advance in
+lock-step (the executor runs one callback at a time), under the sample lock in realtime. While a
+fixture is engaged the body's stop events are FIXTURE_HELD and FIXTURE_RELEASED on ``plant_events``,
+neither a fault; landing on the fixture's floor is no event.
 """
 
 from __future__ import annotations
@@ -38,7 +50,7 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.task import Future
 
-from maglev_plant.errors import MaglevPlantError
+from maglev_plant.errors import MaglevPlantError, ParameterError
 from maglev_plant.finite import all_finite
 from maglev_plant.graph_contract import (
     CLOCK,
@@ -62,8 +74,9 @@ from maglev_plant.process import EXIT_FAULT
 from maglev_plant.realtime import RealtimeSchedule
 from maglev_plant.rig_claim import Claim
 from maglev_plant.rig_claim_ros import ClaimWatcher
+from maglev_plant.rig_options import RIG_PARAMETERS, apply_rig_options, noise_of
 from maglev_plant.ros_spin import run_node_process
-from maglev_plant.simulator import PlantSimulator, Sample
+from maglev_plant.simulator import DEFAULT_FIXTURE_TRAVEL_M, PlantSimulator, Sample
 from maglev_plant.steady_timer import steady_timer
 from maglev_plant.wire import WireFormatError
 
@@ -74,7 +87,11 @@ EVENT_MSG_KIND = {
     PlantEventKind.CONTACT: PlantEvent.CONTACT,
     PlantEventKind.DROP: PlantEvent.DROP,
     PlantEventKind.RECOVERED: PlantEvent.RECOVERED,
+    PlantEventKind.FIXTURE_HELD: PlantEvent.FIXTURE_HELD,
+    PlantEventKind.FIXTURE_RELEASED: PlantEvent.FIXTURE_RELEASED,
 }
+#: Events of a fixture: what an identification test is made of, logged as information, not warnings.
+FIXTURE_KINDS = (PlantEvent.FIXTURE_HELD, PlantEvent.FIXTURE_RELEASED)
 # Lock-step re-sends the pending sample when no command came for this long (a first
 # message can be lost while discovery completes on one side only).
 RESEND_PERIOD_S = 0.25
@@ -126,6 +143,20 @@ class PlantNode(Node):
                                   "only (1 = every sample); gap and coil_current always go out every sample",
                                   read_only=True)
         self.peer_timeout_s = d("peer_timeout_s", 3.0, "Lock-step: a peer silent this long is a PEER_TIMEOUT, s")
+        fixture_gap_m = d("fixture_gap_m", 0.0, "Gap of a fixture's shim the body is held against, m (0 = no "
+                          "fixture; ball models): each set seats the body there at rest (also to the same value); "
+                          "the body leaves it (FIXTURE_RELEASED) when the magnetic force falls below its weight")
+        fixture_travel_m = d("fixture_travel_m", DEFAULT_FIXTURE_TRAVEL_M, "Fall from a fixture's shim to its "
+                             "floor, m (0 = the body clamped at fixture_gap_m); set while a fixture is "
+                             "engaged, it re-engages it, seating the body on the shim again")
+        series_ohm = d("series_resistor_ohm", 0.0, "Resistor in series with the coil, ohm (0 = none; "
+                       "voltage-driven models): e = (R + r) i + L di/dt (Hata eq. 5.3, r = 1.30 ohm)")
+        gap_noise_m = d("gap_noise_m", 0.0, "Rms of Gaussian noise added to each gap ahead of the ADC, m "
+                        "(0 = none; plant_state stays the truth)", read_only=True)
+        current_noise_a = d("current_noise_a", 0.0, "Rms of Gaussian noise added to each published coil "
+                            "current, A (0 = none)", read_only=True)
+        noise_seed = d("noise_seed", 0, "Seed of the measurement noise (integer >= 0): the same seed gives "
+                       "the same noise at each sample index", read_only=True)
         if self.mode not in ("lockstep", "realtime"):
             raise MaglevPlantError(f"mode must be 'lockstep' or 'realtime', not {self.mode!r}")
         if self.state_decimation < 1:
@@ -139,7 +170,10 @@ class PlantNode(Node):
         self.add_on_set_parameters_callback(self._validate_parameters)
 
         model = load_model(model_name, params or None)
-        self.sim = PlantSimulator(model, rate_hz, offset_m)
+        noise = noise_of({"gap_noise_m": gap_noise_m, "current_noise_a": current_noise_a, "noise_seed": noise_seed})
+        self.sim = PlantSimulator(model, rate_hz, offset_m, noise=noise)
+        self._apply_rig({"fixture_gap_m": fixture_gap_m, "fixture_travel_m": fixture_travel_m,
+                         "series_resistor_ohm": series_ohm}, set() if fixture_gap_m == 0.0 else {"fixture_gap_m"})
         self.command_mode = MODE_OF[model.command_mode]
         self._state_names = list(model.state_names)
         self._held_command = self.sim.command_eq.copy()
@@ -235,12 +269,30 @@ class PlantNode(Node):
         descriptor = ParameterDescriptor(description=description, read_only=read_only)
         return self.declare_parameter(name, default, descriptor).value
 
+    def _rig_values(self) -> dict[str, float]:
+        return {name: self.get_parameter(name).value for name in RIG_PARAMETERS}
+
+    def _apply_rig(self, values: dict[str, float], changed: set[str]) -> None:
+        """:func:`~maglev_plant.rig_options.apply_rig_options` on this plant's simulator, logged."""
+        said = apply_rig_options(self.sim, values, changed)
+        if said is not None:
+            self.get_logger().info(said)
+
     def _validate_parameters(self, params: list) -> SetParametersResult:
         for p in params:
             if p.name == "duration_s" and not (math.isfinite(p.value) and p.value >= 0.0):
                 return SetParametersResult(successful=False, reason="duration_s must be finite and >= 0")
             if p.name == "peer_timeout_s" and not (math.isfinite(p.value) and p.value > 0.0):
                 return SetParametersResult(successful=False, reason="peer_timeout_s must be finite and > 0")
+        rig = {p.name: p.value for p in params if p.name in RIG_PARAMETERS}
+        if rig:
+            try:
+                # Between two samples: lock-step samples run in executor callbacks, one at a time; a
+                # realtime plant's run on the metronome's thread under this lock.
+                with local_delivery(self.context).sample_lock:
+                    self._apply_rig({**self._rig_values(), **rig}, set(rig))
+            except ParameterError as exc:
+                return SetParametersResult(successful=False, reason=str(exc))
         for p in params:  # all valid: apply
             if p.name == "wait_for_force" and p.value and not self.wait_for_force:
                 self._force_heard = False  # a forcing peer that starts now is not yet a silent one
@@ -412,6 +464,8 @@ class PlantNode(Node):
         self.events_published += 1
         if kind in (PlantEvent.SECOND_PLANT, PlantEvent.PEER_TIMEOUT) and self.finished:
             self.get_logger().error(f"sample {self.sim.index}: {detail}")
+        elif kind in FIXTURE_KINDS:
+            self.get_logger().info(f"sample {self.sim.index}: {detail}")
         elif kind != PlantEvent.SATURATION:
             self.get_logger().warning(f"sample {self.sim.index}: {detail}")
 

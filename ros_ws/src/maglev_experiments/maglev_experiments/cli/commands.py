@@ -36,6 +36,8 @@ COMMANDS: dict[str, Command] = {
     "orbits": Command("maglev_experiments.cli.orbits", "periodic orbits of the forced loop (shooting, continuation)"),
     "mu": Command("maglev_experiments.cli.mu", "structured singular value analysis and mu-synthesis"),
     "repro": Command("maglev_experiments.cli.repro", "reproduce a source paper's results (report + figures)"),
+    "identify": Command("maglev_experiments.cli.identify",
+                        "a rig's force law, coil L and R and parameter set from its recordings (Hata ch. 5)"),
     "trials": Command("maglev_experiments.cli.trials", "Monte-Carlo impulse trials (success rate, settling time)"),
 }
 

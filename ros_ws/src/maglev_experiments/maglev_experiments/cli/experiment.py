@@ -6,6 +6,7 @@ import argparse
 import dataclasses
 import json
 import math
+import re
 import shutil
 import sys
 import tempfile
@@ -25,6 +26,7 @@ from maglev_experiments.cli.common import (
     check_law_settings,
     check_ros_domain_id,
     emit,
+    input_file,
     load_plant,
     new_directory,
     one_line,
@@ -36,8 +38,11 @@ from maglev_experiments.cli.common import (
 )
 from maglev_experiments.progress import ProgressLine, progress_enabled
 from maglev_experiments.protocols import (
+    CoilSineProtocol,
+    ForceLawProtocol,
     HarmonicProtocol,
     Protocol,
+    ProtocolError,
     SweepProtocol,
     get_protocol,
     list_protocols,
@@ -45,6 +50,63 @@ from maglev_experiments.protocols import (
 )
 from maglev_experiments.rig.graph import GraphOptions
 from maglev_experiments.rig.session import Attach, SessionOptions, SessionResult, run_experiments
+
+#: A number YAML 1.1 (PyYAML) reads as text: an exponent without a dot (``1e-3``), which YAML 1.2 and
+#: JSON read as a float.
+_BARE_EXPONENT = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+$")
+
+
+def _numbers(value: Any) -> Any:
+    if isinstance(value, str) and _BARE_EXPONENT.match(value):
+        return float(value)
+    if isinstance(value, list):
+        return [_numbers(v) for v in value]
+    return value
+
+
+def load_params_file(path: Path, protocol: str) -> dict[str, Any]:
+    """The protocol parameters in the YAML or JSON file ``path`` (a mapping of field names to values,
+    e.g. a protocol's ``describe()``); its ``protocol`` key, if any, must be ``protocol``.
+
+    Raises CliError naming ``--params-file`` and the file when it cannot be read, is not YAML/JSON,
+    is not a mapping, or names another protocol.
+    """
+    where = f"--params-file {path}"
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise CliError(f"{where}: cannot be read: {exc.strerror or exc}") from None
+    try:
+        loaded = json.loads(text) if path.suffix == ".json" else yaml.safe_load(text)
+    except (json.JSONDecodeError, yaml.YAMLError) as exc:
+        kind = "JSON" if path.suffix == ".json" else "YAML"
+        raise CliError(f"{where}: not valid {kind}: {one_line(str(exc))}") from None
+    if loaded is None:
+        loaded = {}
+    if not isinstance(loaded, dict) or not all(isinstance(k, str) for k in loaded):
+        raise CliError(f"{where}: must be a mapping of {protocol}'s parameters (name: value), "
+                       f"not {type(loaded).__name__}")
+    named = loaded.pop("protocol", protocol)
+    if named != protocol:
+        raise CliError(f"{where}: protocol: the file is for {named!r}, not {protocol!r}")
+    return {k: _numbers(v) for k, v in loaded.items()}
+
+
+def goal_params(protocol: str, items: Sequence[str] | None, params_json: str | None = None,
+                params_file: Path | None = None) -> dict[str, Any]:
+    """The goal's parameters: ``--params-file``, then ``--params-json``, then ``--param`` items (each
+    overriding the one before). A bad field given by the file is named with the file."""
+    from_file = load_params_file(params_file, protocol) if params_file is not None else {}
+    flags = parse_params(items, params_json)
+    params = {**from_file, **flags}
+    if from_file:
+        try:
+            protocol_from_dict(protocol, params)
+        except ProtocolError as exc:
+            if exc.field.split("[", 1)[0] in from_file and exc.field.split("[", 1)[0] not in flags:
+                raise CliError(f"--params-file {params_file}: {exc}") from None
+            raise
+    return params
 
 
 def parse_params(items: Sequence[str] | None, params_json: str | None = None) -> dict[str, Any]:
@@ -88,30 +150,19 @@ def check_rig(graph: GraphOptions, plant_overrides: Mapping[str, float] | None =
 def derived_parameter_set(
     model: str, params: str | None, overrides: Mapping[str, float], outdir: Path
 ) -> Path:
-    """Write the parameter set ``params`` (shipped name or YAML; default: the model's) with ``overrides``.
+    """Write the parameter set ``params`` (shipped name or YAML; default: the model's) with ``overrides``
+    into ``outdir/plant_params.yaml`` (:func:`~maglev_plant.models.parameter_sets.write_derived_parameter_set`:
+    validated by loading the model from it; its ``name`` says what was changed)."""
+    from maglev_plant.errors import ParameterError
+    from maglev_plant.models.parameter_sets import write_derived_parameter_set
 
-    The file is validated by loading the model from it; its ``name`` says what was changed.
-    """
-    from maglev_plant.models import load_model, model_class
-    from maglev_plant.models.parameter_sets import parameter_set_path
-
-    base = params or model_class(model).default_parameter_set
-    path = Path(base) if ("/" in base or base.endswith((".yaml", ".yml"))) else parameter_set_path(base)
-    content = yaml.safe_load(path.read_text(encoding="utf-8"))
-    unknown = [k for k in overrides if k not in content["parameters"]]
-    if unknown:
-        raise CliError(
-            f"--set {unknown[0]}: not a parameter of {content['name']} (law settings are written law.setting)"
-        )
-    content["parameters"].update(overrides)
-    changes = ", ".join(f"{k}={v:g}" for k, v in overrides.items())
-    content["name"] = f"{content['name']}+{changes}"
-    content["notes"] = f"{content.get('notes', '')}\nDerived by maglev experiment --set: {changes}."
-    outdir.mkdir(parents=True, exist_ok=True)
-    out = outdir / "plant_params.yaml"
-    out.write_text(yaml.safe_dump(content, sort_keys=False), encoding="utf-8")
-    load_model(model, str(out))  # raises ParameterError naming the field
-    return out
+    try:
+        return write_derived_parameter_set(model, params, overrides, outdir / "plant_params.yaml",
+                                           derived_by="maglev experiment --set")
+    except ParameterError as exc:
+        reason = str(exc).split(": ", 1)[-1]
+        hint = " (law settings are written law.setting)" if reason.startswith("not a parameter of") else ""
+        raise CliError(f"--set {exc.field}: {reason}{hint}") from None
 
 
 class ExperimentProgress:
@@ -151,6 +202,10 @@ def describe_protocol(protocol: Protocol) -> str:
         return f"harmonic {protocol.freq_hz:g} Hz, {length}"
     if isinstance(protocol, SweepProtocol):
         return f"sweep {protocol.from_hz:g} -> {protocol.to_hz:g} Hz, {len(protocol.steps())} steps"
+    if isinstance(protocol, ForceLawProtocol):
+        return f"force_law {len(protocol.gaps_m)} gaps, {protocol.total_duration_s:g} s"
+    if isinstance(protocol, CoilSineProtocol):
+        return f"coil_sine {len(protocol.frequencies_hz)} frequencies, {protocol.total_duration_s:g} s"
     return f"{protocol.name}, {protocol.total_duration_s:g} s"
 
 
@@ -281,7 +336,7 @@ def _handle(args: argparse.Namespace) -> int:
         rate_hz=args.rate,
         controller_settings=law_settings,
     )
-    params = parse_params(args.param, args.params_json)
+    params = goal_params(args.protocol, args.param, args.params_json, args.params_file)
     result = experiment_command(
         [(args.protocol, params)],
         args.bag,
@@ -324,6 +379,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         help="protocol parameter (JSON value or text), e.g. freq_hz=12.2",
     )
     p.add_argument("--params-json", metavar="JSON", help="protocol parameters as one JSON object")
+    p.add_argument("--params-file", type=input_file, metavar="FILE",
+                   help="protocol parameters from a YAML or JSON file (a mapping; --params-json and --param "
+                   "override it)")
     p.add_argument("--bag", type=new_directory, required=True, help="bag directory to create (must not exist)")
     p.add_argument("--model", default="ball_inoue", help="plant model (in-process rig)")
     p.add_argument("--params", default=None, help="parameter set name or YAML file (in-process rig)")
@@ -359,5 +417,6 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 __all__ = [
     "ExperimentProgress", "add_parser", "check_rig", "derived_parameter_set", "describe_protocol",
-    "experiment_command", "harmonic_shortfall", "parse_params", "run_summary", "split_settings",
+    "experiment_command", "goal_params", "harmonic_shortfall", "load_params_file", "parse_params", "run_summary",
+    "split_settings",
 ]

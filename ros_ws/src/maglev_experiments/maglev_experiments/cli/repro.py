@@ -13,6 +13,9 @@ from maglev_experiments.cli.common import CliError, count, emit, output_director
 from maglev_experiments.cli.trials import scheduler_name
 from maglev_experiments.repro import PAPERS
 
+#: Options given as ``--no-NAME`` flags (``NAME=False`` to the paper's ``run``).
+NEGATED = ("flights", "identification")
+
 
 def repro(paper: str, out_dir: Path, **options: Any) -> dict[str, Any]:
     """Run the reproduction of ``paper``; its ``run(out_dir, **options)`` returns the report's summary."""
@@ -26,7 +29,7 @@ def repro(paper: str, out_dir: Path, **options: Any) -> dict[str, Any]:
     if not any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
         unknown = [name for name in options if name not in params]
         if unknown:
-            flags = ", ".join("--" + ("no-flights" if n == "flights" else n.replace("_", "-")) for n in unknown)
+            flags = ", ".join("--" + (f"no-{n}" if n in NEGATED else n.replace("_", "-")) for n in unknown)
             raise CliError(f"{paper}: option(s) {flags} do not apply to this paper")
     out_dir.mkdir(parents=True, exist_ok=True)
     try:
@@ -38,7 +41,7 @@ def repro(paper: str, out_dir: Path, **options: Any) -> dict[str, Any]:
 
 
 def _handle(args: argparse.Namespace) -> int:
-    options: dict[str, Any] = {"flights": False} if args.no_flights else {}
+    options: dict[str, Any] = {name: False for name in NEGATED if getattr(args, f"no_{name}")}
     if args.trials is not None:
         options["trials"] = args.trials
     if args.effect_trials is not None:
@@ -65,6 +68,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     progress_option(p)
     p.add_argument("--no-flights", action="store_true",
                    help="hata1998: design and analysis only, without the plant-node flights (which take about 4 min)")
+    p.add_argument("--no-identification", action="store_true",
+                   help="hata1998: without chapter 5 (the force-law and coil tests recorded through the graph and "
+                   "identified, about 2 min)")
     p.add_argument("--trials", type=count(1, what="trials"), metavar="N",
                    help="hasegawa2006: randomised impulse trials per case (count; default 20)")
     p.add_argument("--effect-trials", type=count(1, what="trials"), metavar="N",

@@ -1,9 +1,11 @@
 """The experiment node: serves the ``run_experiment`` action over the protocol cores.
 
 Topics (relative names):
-  subscribes ``gap`` (raw), ``plant_events``, and ``coil_command`` (raw) while a set-point change
-  is pending; publishes ``force`` (ExternalForce: one per gap sample, so a lock-step plant with
-  ``wait_for_force`` sees deterministic forcing), ``experiment/info`` (std_msgs/String, JSON:
+  subscribes ``gap`` (raw), ``plant_events``, and ``coil_command`` (raw) while a controller
+  parameter change is to come (in its own process it also hears the controller's commands from
+  their publisher, :mod:`maglev_plant.local_delivery`, all the time: a call a sample); publishes
+  ``force`` (ExternalForce: one per gap sample, so a lock-step plant with ``wait_for_force`` sees
+  deterministic forcing), ``experiment/info`` (std_msgs/String, JSON:
   ``{"event": "start", "metadata": ...}`` / ``"end"`` / ``"rejected"``) and
   ``experiment/sweep_step`` (std_msgs/String, JSON of a :class:`~.experiment_run.StepReport`,
   one per finished dwell, as it finishes).
@@ -12,12 +14,16 @@ Action ``run_experiment`` (maglev_interfaces/action/RunExperiment); service
 
 Every rule of a run lives in the ROS-free :class:`~.experiment_session.ExperimentSession`: per gap
 sample the node makes one call on it (``on_sample``) and does what it answers (publish the dwell
-reports and the forcing, hold the sample for a set-point change, end the goal); plant events,
-the controller's answers and cancel requests are forwarded the same way. When idle the node answers
+reports and the forcing, hold the sample for parameter changes, end the goal); plant events,
+the nodes' answers and cancel requests are forwarded the same way. When idle the node answers
 with zero force (or, with ``hold_when_idle``, holds the lock-step plant until a goal starts).
-Set-point changes go through the controller's ``setpoint_gap_m`` parameter, timed so the new set
-point is first used at its scheduled sample: the force of the sample before is held back until the
-controller has answered that sample and accepted the parameter. A CONTACT, DROP, PEER_TIMEOUT or
+A protocol's parameter changes (a set point, a law, a fixture, a series resistor) go through the
+plant's or the controller's parameter service (the nodes the rig query found), one
+``set_parameters_atomically`` call per node and held sample, timed so each acts on the held input
+of its scheduled sample: the node holds back the force of the sample the session names (for a controller
+change the sample before, once the controller has answered it; for a plant change the sample
+itself) until the call is answered (the rule: :mod:`~maglev_experiments.protocols.experiment_session`).
+A call unanswered for ``CALL_TIMEOUT_S`` counts as refused. A CONTACT, DROP, PEER_TIMEOUT or
 SECOND_PLANT on ``plant_events`` aborts the goal, and so does a plant silent for ``peer_timeout_s``
 during a goal or a second plant claiming the rig (``rig_claim``).
 At a goal's start the node reads the rig from the plant's and controller's parameters
@@ -45,7 +51,8 @@ from maglev_experiments.errors import ExperimentStateError
 from maglev_experiments.nodes.goal_server import GoalServer
 from maglev_experiments.protocols import Protocol, ProtocolError
 from maglev_experiments.protocols.experiment_run import ExperimentRun, StepReport
-from maglev_experiments.protocols.experiment_session import ExperimentSession
+from maglev_experiments.protocols.experiment_session import ChangeBatch, ExperimentSession
+from maglev_experiments.rig.info import CALL_TIMEOUT_S
 from maglev_plant.graph_contract import (
     COIL_COMMAND,
     EXPERIMENT_INFO,
@@ -57,6 +64,7 @@ from maglev_plant.graph_contract import (
     publisher,
     subscription,
 )
+from maglev_plant.local_delivery import local_delivery
 from maglev_plant.rig_claim import Claim
 from maglev_plant.rig_claim_ros import ClaimWatcher
 from maglev_plant.ros_spin import run_node_process
@@ -83,6 +91,9 @@ EVENT_NAMES = {
     PlantEvent.REJECTED_INPUT: "REJECTED_INPUT",
     PlantEvent.PEER_RETURNED: "PEER_RETURNED",
     PlantEvent.BEHIND_SCHEDULE: "BEHIND_SCHEDULE",
+    # A fixture (force_law, coil_sine) holding the body and letting it go: the experiment, not a fault.
+    PlantEvent.FIXTURE_HELD: "FIXTURE_HELD",
+    PlantEvent.FIXTURE_RELEASED: "FIXTURE_RELEASED",
 }
 #: How often a running goal checks that the plant is still heard, s.
 WATCH_PERIOD_S = 0.25
@@ -90,14 +101,15 @@ WATCH_PERIOD_S = 0.25
 
 @dataclass
 class _Held:
-    """A force held back until the controller has taken a set-point change."""
+    """A sample's force held back while parameter changes are made (``batches``, sent in order)."""
 
     header: Any
     index: int
     force_n: float
     offset: tuple[float, ...]
-    setpoint_gap_m: float
-    requested: bool = False
+    batches: list[ChangeBatch]
+    sent: ChangeBatch | None = None  # the batch whose call is out
+    sent_s: float = 0.0  # when it went out (monotonic), s
 
 
 @dataclass
@@ -141,6 +153,10 @@ class ExperimentNode(Node):
         self._last_msg: bytes | None = None
         self._last_command_index = -1
         self._command_sub = None
+        # In this process the controller's commands come from its publisher as well (a call a sample,
+        # not a DDS delivery): the command of the sample a goal starts at went out before the goal did.
+        self._command_topic = self.resolve_topic_name(COIL_COMMAND.name)
+        local_delivery(self.context).listen(self._command_topic, self._note_command)
         self._feedback_timer: Timer | None = None
         self.last_summary: dict[str, Any] | None = None
         self.goals = GoalServer(self)
@@ -163,11 +179,11 @@ class ExperimentNode(Node):
     ) -> Future:
         """Run ``protocol`` without the action (protocol time 0 at ``start_index``, default: the next sample).
 
-        Returns the future of the ``(outcome, message)`` pair. Set-point changes need the action path
-        (they are applied through the controller found by the rig query) and are refused here.
+        Returns the future of the ``(outcome, message)`` pair. Parameter changes need the action path
+        (they go to the nodes found by the rig query) and are refused here.
         """
-        if protocol.setpoint_changes():
-            raise ProtocolError("protocol", "set-point changes need a goal through the run_experiment action")
+        if protocol.parameter_changes():
+            raise ProtocolError("protocol", "parameter changes need a goal through the run_experiment action")
         if self.busy:
             raise ExperimentStateError("an experiment is already running on this node")
         first = self._last_index + 1 if start_index is None else start_index
@@ -225,11 +241,13 @@ class ExperimentNode(Node):
             self._finish(*step.ended)
             self._on_gap(data)  # ended at this sample: answer it as idle
             return
-        if step.setpoint_gap_m is not None:
-            self._held = _Held(gap.header, k, step.force_n, step.offset, step.setpoint_gap_m)
-            self._last_index = k
-            self._request_setpoint()
-            return
+        if step.changes:
+            if self._held is None:
+                self._held = _Held(gap.header, k, step.force_n, step.offset, list(step.changes))
+                self._last_index = k
+                self._send_changes()
+                return
+            self._held.batches.extend(step.changes)  # realtime: the plant went on meanwhile
         self._answer(gap.header, k, step.force_n, step.offset)
 
     def _answer(self, header: Any, index: int, force_n: float, offset: tuple[float, ...]) -> None:
@@ -237,36 +255,55 @@ class ExperimentNode(Node):
         self._last_index, self._last_msg = index, out
         self.unpublished.publish(self.pub_force, out)
 
-    # -- set-point changes ------------------------------------------------------------------------
-    def _on_command(self, data: bytes) -> None:
+    # -- parameter changes ------------------------------------------------------------------------
+    def _note_command(self, data: bytes) -> None:
+        """A command from the controller's publisher in this process (inside its publishing call, on a
+        realtime plant's thread too): noted only; the DDS subscription's callback acts on it."""
         self._last_command_index = max(self._last_command_index, sample_index_of(data))
-        if self._held is not None and not self._held.requested:
-            self._request_setpoint()
 
-    def _request_setpoint(self) -> None:
+    def _on_command(self, data: bytes) -> None:
+        self._note_command(data)
+        if self._held is not None and self._held.sent is None:
+            self._send_changes()
+
+    def _send_changes(self) -> None:
+        """Send the held sample's next batch, or release the sample once none is left."""
         held, active = self._held, self._active
-        if held is None or active is None or held.requested or self._last_command_index < held.index:
-            return  # wait until the controller has answered this sample with the old set point
-        held.requested = True
-        rig = active.session.rig
-        assert rig is not None  # set-point changes come only with a goal, which read the rig
-        client = self.param_clients[rig.controller_node]
-        future = client.set_parameters([Parameter("setpoint_gap_m", value=held.setpoint_gap_m)])
-        future.add_done_callback(self._on_setpoint_done)
-
-    def _on_setpoint_done(self, future: Future) -> None:
-        held, active, self._held = self._held, self._active, None
-        if held is None or active is None:
+        if held is None or held.sent is not None:
             return
-        response = future.result()
-        result = response.results[0] if response is not None else None
-        ended = active.session.on_setpoint_answer(
-            held.index + 1, held.setpoint_gap_m, None if result is None else result.successful,
-            "" if result is None else result.reason)
+        if active is None or not held.batches:
+            self._release(held)
+            return
+        batch = held.batches[0]
+        if batch.needs_command and self._last_command_index < held.index:
+            return  # wait until the controller has answered this sample with the old values
+        rig = active.session.rig
+        assert rig is not None  # parameter changes come only with a goal, which read the rig
+        held.sent, held.sent_s = batch, time.monotonic()
+        future = self.param_clients[rig.node_of(batch.node)].set_parameters_atomically(
+            [Parameter(c.name, value=c.value) for c in batch.changes])
+        future.add_done_callback(lambda f: self._on_changes_done(held, batch, f))
+
+    def _on_changes_done(self, held: _Held, batch: ChangeBatch, future: Future | None) -> None:
+        """``batch``'s answer (``future`` ``None``: it timed out); a late answer is dropped."""
+        active = self._active
+        if self._held is not held or held.sent is not batch or active is None:
+            return
+        response = None if future is None else future.result()
+        result = None if response is None else (bool(response.result.successful), str(response.result.reason))
+        held.sent = None
+        held.batches.pop(0)
+        ended = active.session.on_change_answer(batch, result)
         if ended is not None:
-            self._finish(*ended)
-            held = _Held(held.header, held.index, 0.0, (), held.setpoint_gap_m)
-        self._answer(held.header, held.index, held.force_n, held.offset)
+            self._finish(*ended)  # (releases the held sample with no force)
+            return
+        self._send_changes()
+
+    def _release(self, held: _Held) -> None:
+        self._held = None
+        if held.index >= self._last_index:  # (realtime: unless a later sample was answered meanwhile)
+            force = (held.force_n, held.offset) if self._active is not None else (0.0, ())
+            self._answer(held.header, held.index, *force)
 
     # -- events, cancel, feedback -----------------------------------------------------------------
     def _on_event(self, msg: PlantEvent) -> None:
@@ -286,6 +323,10 @@ class ExperimentNode(Node):
     def _watch_plant(self) -> None:
         active = self._active
         if active is None or not active.session.running:
+            return
+        held = self._held
+        if held is not None and held.sent is not None and time.monotonic() - held.sent_s > CALL_TIMEOUT_S:
+            self._on_changes_done(held, held.sent, None)  # a node that died never answers
             return
         silent_s = time.monotonic() - self._last_gap_s
         if silent_s >= self.peer_timeout_s:
@@ -351,10 +392,18 @@ class ExperimentNode(Node):
             self.destroy_subscription(self._command_sub)
             self._command_sub = None
         self._active = None
+        if self._held is not None:  # the plant waits for this sample: answer it with no force
+            self._release(self._held)
         if active.goal_handle is None:
             self.busy = False
         if not active.outcome.done():
             active.outcome.set_result((outcome, message))
+
+    def destroy_node(self) -> None:
+        topic = getattr(self, "_command_topic", None)  # (None: the constructor failed before it listened)
+        if topic is not None:
+            local_delivery(self.context).unlisten(topic, self._note_command)
+        super().destroy_node()
 
 
 def main(args: list[str] | None = None) -> None:

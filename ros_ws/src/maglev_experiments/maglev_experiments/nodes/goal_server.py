@@ -3,8 +3,10 @@
 :class:`GoalServer` receives the :class:`~maglev_experiments.nodes.experiment.ExperimentNode` and
 forwards into it: a goal is validated (``protocol_from_goal``; a bad field rejects it, the reason
 logged and published on ``experiment/info``), one goal runs at a time, and the execute coroutine
-reads the rig (:mod:`maglev_experiments.rig.info`), switches a lock-step plant's ``wait_for_force`` on for the run
-(and back), arms the node and awaits the run's outcome. Nothing here runs per sample.
+reads the rig (:mod:`maglev_experiments.rig.info`; a protocol the rig cannot run, such as a
+frequency above its Nyquist rate, aborts the goal naming the field), switches a lock-step plant's
+``wait_for_force`` on for the run (and back), arms the node and awaits the run's outcome. Nothing
+here runs per sample.
 """
 
 from __future__ import annotations
@@ -85,6 +87,7 @@ class GoalServer:
             rig = await read_rig(
                 node, node.plant_node, node.controller_node, node.rig_timeout_s, node.param_clients
             )
+            session = ExperimentSession(protocol, rig=rig)  # what the rig cannot run (a rate) fails here
             if rig.mode == "lockstep" and not rig.wait_for_force:
                 ok, reason = await set_value(self.node.param_clients[rig.plant_node], "wait_for_force", True,
                                              node=self.node, timeout_s=node.rig_timeout_s)
@@ -95,7 +98,7 @@ class GoalServer:
             self.node.busy = False
             goal_handle.abort()
             return RunExperiment.Result(success=False, message=str(exc), summary_json="{}")
-        active = self.node.arm(ExperimentSession(protocol, rig=rig), goal_handle)
+        active = self.node.arm(session, goal_handle)
         finished = await active.outcome
         assert finished is not None  # the node sets an (outcome, message) pair and never cancels it
         outcome, message = finished

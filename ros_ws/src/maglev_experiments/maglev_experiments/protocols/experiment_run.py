@@ -33,7 +33,7 @@ from maglev_experiments.protocols import (
     SweepProtocol,
     protocol_from_dict,
 )
-from maglev_experiments.protocols.base import NO_EXCITATION
+from maglev_experiments.protocols.base import NO_EXCITATION, ParameterChange
 
 #: Feedback amplitude window when the protocol has no forcing frequency, s.
 QUIET_WINDOW_S = 0.1
@@ -229,11 +229,19 @@ class ExperimentRun:
         self.reference_gap_m = None if reference_gap_m is None else float(reference_gap_m)
         self.n_actuators = int(n_actuators)
         self.options = options
+        protocol.check_rate(self.rate_hz)
         self.n_samples = samples_for(protocol.total_duration_s, self.rate_hz)
         self.end_index = self.start_index + self.n_samples
-        self.setpoints = [
-            (self.start_index + first_sample_at(t, self.rate_hz), g) for t, g in protocol.setpoint_changes()
-        ]
+        #: ``(sample index, change)``: each parameter change at the sample whose held input first has
+        #: it (:class:`~maglev_experiments.protocols.base.ParameterChange`), in the protocol's order.
+        self.changes: list[tuple[int, ParameterChange]] = []
+        for i, change in enumerate(protocol.parameter_changes()):
+            index = self.start_index + first_sample_at(change.time_s, self.rate_hz)
+            if index >= self.end_index:
+                raise ProtocolError(f"parameter_changes[{i}]", f"{change.node} {change.name} at "
+                                    f"{change.time_s!r} s is not before the run's end "
+                                    f"({protocol.total_duration_s!r} s at {self.rate_hz:g} Hz)")
+            self.changes.append((index, change))
         self.dwells: list[SweepStep] = []
         self.reports: list[StepReport] = []
         self.last_index = self.start_index - 1
@@ -337,20 +345,16 @@ class ExperimentRun:
     @property
     def freq_hz(self) -> float:
         """Forcing frequency at the current protocol time, Hz (0 when none)."""
-        p, t = self.protocol, self.time_s
-        if isinstance(p, SweepProtocol):
-            step = p.step_at(t)
-            return 0.0 if step is None else step.freq_hz
-        if isinstance(p, HarmonicProtocol):
-            return p.freq_hz if p.start_s <= t < p.total_duration_s else 0.0
-        return 0.0
+        return self.protocol.forcing_frequency_hz(self.time_s)
 
     def metadata_params(self) -> dict[str, Any]:
         """Protocol parameters for the bag metadata: ``describe()`` plus the times and reference used.
 
         Adds ``setpoint_gap_m`` (the reference), ``start_sample_index``, ``t0_ns`` (stamp at protocol
         time 0, when known), ``event_time_ns`` (impulse/step/set-point: the first event),
-        ``target_gap_m`` (set-point: the first new set point) and ``t_measure_ns`` (harmonic).
+        ``target_gap_m`` (set-point: the first new set point), ``t_measure_ns`` (harmonic) and
+        ``segments_ns`` (force_law, coil_sine: ``[start_ns, end_ns, gap_m or frequency_hz]`` per
+        segment, from :meth:`segments`). The session adds the parameter changes made.
         """
         params = {k: v for k, v in self.protocol.describe().items() if k != "protocol"}
         params.update(
@@ -363,14 +367,18 @@ class ExperimentRun:
             return params
         params["t0_ns"] = self.offset_ns
         event_s = getattr(self.protocol, "at_s", None)
-        changes = self.protocol.setpoint_changes()
-        if changes:
-            event_s = changes[0][0]
-            params["target_gap_m"] = changes[0][1]
+        setpoints = [c for _, c in self.changes if c.node == "controller" and c.name == "setpoint_gap_m"]
+        if setpoints:
+            event_s = setpoints[0].time_s
+            params["target_gap_m"] = setpoints[0].value
         if event_s is not None:
             params["event_time_ns"] = self.offset_ns + round(event_s * 1e9)
         if isinstance(self.protocol, HarmonicProtocol) and self.dwells:
             params["t_measure_ns"] = self.dwells[0].t_measure_ns
+        segments = getattr(self.protocol, "segments", None)
+        if segments is not None:  # identification runs: each segment's times as stamps, for a reader
+            params["segments_ns"] = [[self.offset_ns + round(seg[0] * 1e9), self.offset_ns + round(seg[1] * 1e9),
+                                      *seg[2:]] for seg in segments()]
         return params
 
     def summary(self) -> dict[str, Any]:

@@ -2,12 +2,34 @@
 
 The experiment node owns the ROS side (topics, the action's goal handle, parameter clients, timers)
 and forwards every input here: a new gap sample (:meth:`ExperimentSession.on_sample`), a plant
-event (:meth:`~ExperimentSession.on_event`), the controller's answer to a set-point change
-(:meth:`~ExperimentSession.on_setpoint_answer`), a cancel request. Each call returns what the node
-must do (publish these dwell reports, hold this sample's force until the set point is taken, end
-with this outcome); the node does it and decides nothing itself. So every rule of a run (when it
-starts, which events abort it, what a rejected set point does, what the summary says) is tested
-without a ROS graph.
+event (:meth:`~ExperimentSession.on_event`), a node's answer to a parameter change
+(:meth:`~ExperimentSession.on_change_answer`), a cancel request. Each call returns what the node
+must do (publish these dwell reports, hold this sample's force while these parameter changes are
+made, end with this outcome); the node does it and decides nothing itself. So every rule of a run
+(when it starts, when a change is sent, which events abort it, what a rejected change does, what
+the summary says) is tested without a ROS graph.
+
+Parameter changes (:meth:`Protocol.parameter_changes`) act on the held input of their sample ``k``
+(the interval ``[k dt, (k + 1) dt)``, :class:`~maglev_experiments.protocols.base.ParameterChange`).
+The node makes them while it holds back the force of one sample, which stops a lock-step plant
+exactly there (:func:`schedule_changes` says which sample):
+
+* a **controller** change for sample ``k`` is sent while the force of sample ``k - 1`` is held,
+  once the controller has answered ``k - 1`` (its command went out with the old value): the plant
+  cannot publish gap ``k``, from which the controller computes command ``k``, before the force
+  of ``k - 1`` is released. A change due at the run's first sample is used from the second: the
+  first sample's command went out before the run began.
+* a **plant** change for sample ``k`` is sent while the force of sample ``k`` itself is held: the
+  plant has published sample ``k`` (its state at ``k dt``, under the old value) and cannot
+  integrate from it before that force arrives, so it applies the change at that sample boundary.
+  The first sample published under the new value is ``k + 1``.
+
+So a plant change at ``k`` and a controller change at ``k + 1`` share a held sample; the changes of
+one node at one sample go in one ``set_parameters_atomically`` call (in the protocol's order:
+validated together, all or nothing, as a law and its settings must be), and at one held sample
+the plant's call goes first, then the controller's. A refused call (or none answering) ends the
+run ``aborted``, naming the node, the parameters and the node's reason. In realtime the plant does
+not wait for the force: a change lands at the first sample boundary after the node took it.
 
 States: *armed* (no sample seen; :attr:`run` is ``None`` for a goal until its first sample),
 *running* (:attr:`running`), *ended* (:attr:`outcome` set; nothing changes any more).
@@ -16,11 +38,13 @@ States: *armed* (no sample seen; :attr:`run` is ``None`` for a goal until its fi
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 from maglev_experiments.errors import ExperimentStateError
 from maglev_experiments.protocols import Protocol
+from maglev_experiments.protocols.base import NODE_ORDER, NodeRole, ParameterChange
 from maglev_experiments.protocols.experiment_run import ExperimentRun, StepReport
 
 if TYPE_CHECKING:  # the rig record is read by the node (over ROS); the session only reads its fields
@@ -31,14 +55,45 @@ MAX_EVENT_DETAILS = 20
 
 
 @dataclass(frozen=True)
+class ChangeBatch:
+    """The changes of one node made in one ``set_parameters_atomically`` call while the force of sample
+    ``hold_index`` is held; ``index`` is the sample whose held input first has them."""
+
+    node: NodeRole
+    hold_index: int
+    index: int
+    changes: tuple[ParameterChange, ...]
+
+    @property
+    def needs_command(self) -> bool:
+        """A controller change waits until the controller has answered the held sample (with the old
+        values): the node then watches ``coil_command``."""
+        return self.node == "controller"
+
+
+def schedule_changes(changes: Sequence[tuple[int, ParameterChange]], start_index: int) -> list[ChangeBatch]:
+    """The ``(sample index, change)`` pairs of a run started at ``start_index`` as the batches the
+    node sends, in the order it sends them (by held sample, then plant before controller); see the
+    module docstring for the rule."""
+    groups: dict[tuple[NodeRole, int], list[ParameterChange]] = {}
+    for index, change in changes:
+        if change.node == "controller":
+            index = max(index, start_index + 1)  # the first sample's command went out before the run
+        groups.setdefault((change.node, index), []).append(change)
+    batches = [ChangeBatch(node, index - 1 if node == "controller" else index, index, tuple(group))
+               for (node, index), group in groups.items()]
+    return sorted(batches, key=lambda b: (b.hold_index, NODE_ORDER.index(b.node)))
+
+
+@dataclass(frozen=True)
 class SampleOutcome:
     """What the node does with one gap sample.
 
     ``reports``: dwells finished by this sample (publish them first). ``started``: the sample is the
     run's first (publish the start record). ``ended``: ``(outcome, message)`` when the run ended at
     this sample (answer the sample as idle). Otherwise the sample is answered with ``force_n`` and
-    ``offset``, unless ``setpoint_gap_m`` is set: then that force is held until the controller has
-    taken the new set point (:meth:`ExperimentSession.on_setpoint_answer`).
+    ``offset``, unless ``changes`` are given: then that force is held until each batch, in order,
+    has been answered (:meth:`ExperimentSession.on_change_answer`).
     """
 
     reports: tuple[StepReport, ...] = ()
@@ -46,7 +101,7 @@ class SampleOutcome:
     ended: tuple[str, str] | None = None
     force_n: float = 0.0
     offset: tuple[float, ...] = ()
-    setpoint_gap_m: float | None = None
+    changes: tuple[ChangeBatch, ...] = ()
 
 
 @dataclass
@@ -61,13 +116,21 @@ class ExperimentSession:
         The rig read for a goal; the run is made at the first sample with its rate, set point and
         actuators. ``None`` with ``run`` given (an experiment started without the action).
     run : ExperimentRun or None
-        A run made by the caller (then ``rig`` may be ``None``).
+        A run made by the caller (then ``rig`` may be ``None``; parameter changes need the rig: its
+        node names say where they go).
+
+    Raises
+    ------
+    ProtocolError
+        The rig cannot run the protocol (a frequency at or above its Nyquist rate, a parameter
+        change after the end), naming the field: at construction, not at the first sample.
     """
 
     protocol: Protocol
     rig: RigInfo | None = None
     run: ExperimentRun | None = None
-    setpoints: list[tuple[int, float]] = field(default_factory=list)
+    pending: list[ChangeBatch] = field(default_factory=list)  # not yet handed to the node
+    sent: list[ChangeBatch] = field(default_factory=list)  # handed to the node, not yet answered
     applied: list[dict[str, Any]] = field(default_factory=list)
     events: dict[str, int] = field(default_factory=dict)
     event_details: list[str] = field(default_factory=list)
@@ -78,6 +141,12 @@ class ExperimentSession:
     def __post_init__(self) -> None:
         if self.rig is None and self.run is None:
             raise ExperimentStateError("an experiment needs the rig it runs on or a run made for it")
+        if self.run is None:  # a protocol the rig cannot run fails here, not at its first sample
+            self._make_run(0)
+        elif self.run.changes:
+            if self.rig is None:
+                raise ExperimentStateError("parameter changes need the rig the experiment runs on (a goal)")
+            self.pending = schedule_changes(self.run.changes, self.run.start_index)
 
     @property
     def running(self) -> bool:
@@ -86,17 +155,19 @@ class ExperimentSession:
 
     @property
     def needs_commands(self) -> bool:
-        """True while set-point changes are pending (the node then watches ``coil_command``)."""
-        return bool(self.setpoints) and self.outcome is None
+        """True while controller changes are to come (the node then watches ``coil_command``)."""
+        return self.outcome is None and any(b.needs_command for b in (*self.pending, *self.sent))
 
-    def _begin(self, index: int) -> ExperimentRun:
+    def _make_run(self, index: int) -> ExperimentRun:
         rig = self.rig
         assert rig is not None  # __post_init__: without a run there is a rig
-        run = ExperimentRun(self.protocol, rate_hz=rig.rate_hz, start_index=index,
-                            reference_gap_m=rig.setpoint_gap_m, n_actuators=rig.n_actuators)
+        return ExperimentRun(self.protocol, rate_hz=rig.rate_hz, start_index=index,
+                             reference_gap_m=rig.setpoint_gap_m, n_actuators=rig.n_actuators)
+
+    def _begin(self, index: int) -> ExperimentRun:
+        run = self._make_run(index)
         self.run = run
-        # a change due at the first sample is applied at the next: the first was already sent
-        self.setpoints = [(max(k, index + 1), g) for k, g in run.setpoints]
+        self.pending = schedule_changes(run.changes, index)
         return run
 
     def on_sample(self, index: int, stamp_ns: int, gap_m: float, wall_s: float) -> SampleOutcome:
@@ -113,9 +184,14 @@ class ExperimentSession:
         if run.done:
             return SampleOutcome(reports, started, self.end("succeeded", ""))
         force_n, offset = run.force_values(index)
-        if self.setpoints and self.setpoints[0][0] <= index + 1:
-            return SampleOutcome(reports, started, None, force_n, offset, self.setpoints[0][1])
-        return SampleOutcome(reports, started, None, force_n, offset)
+        due = 0
+        while due < len(self.pending) and self.pending[due].hold_index <= index:
+            due += 1
+        if not due:
+            return SampleOutcome(reports, started, None, force_n, offset)
+        batches, self.pending = tuple(self.pending[:due]), self.pending[due:]
+        self.sent.extend(batches)
+        return SampleOutcome(reports, started, None, force_n, offset, batches)
 
     def on_event(self, name: str, sample_index: int, detail: str, *, fault: bool) -> tuple[str, str] | None:
         """Record plant event ``name`` of ``sample_index``; a fault ends the run (its outcome is returned).
@@ -131,18 +207,27 @@ class ExperimentSession:
             return self.end("aborted", f"plant {name} at sample {sample_index}: {detail}")
         return None
 
-    def on_setpoint_answer(self, sample_index: int, setpoint_gap_m: float, accepted: bool | None,
-                           reason: str) -> tuple[str, str] | None:
-        """The controller's answer (``None``: none came) to the change first used at ``sample_index``;
-        a refusal ends the run (its outcome is returned: then answer the held sample with no force)."""
-        if self.setpoints:
-            self.setpoints.pop(0)
-        self.applied.append({"sample_index": sample_index, "setpoint_gap_m": setpoint_gap_m,
-                             "accepted": bool(accepted), "reason": reason})
+    def on_change_answer(self, batch: ChangeBatch, result: tuple[bool, str] | None) -> tuple[str, str] | None:
+        """The node's answer to ``batch`` (one atomic call): ``(successful, reason)``, ``None`` when none came.
+
+        Every change is recorded (:meth:`summary`, the bag metadata); a refusal ends the run (its
+        outcome is returned: then answer the held sample with no force), naming the node, the
+        parameters of the call and the node's reason (which names the one it refused).
+        """
+        if batch in self.sent:
+            self.sent.remove(batch)
+        accepted, reason = (False, "no answer") if result is None else (bool(result[0]), str(result[1]))
+        for change in batch.changes:
+            self.applied.append({"sample_index": batch.index, **change.to_dict(), "accepted": accepted,
+                                 "reason": reason})
         if accepted:
             return None
-        why = "no answer" if accepted is None else reason
-        return self.end("aborted", f"controller rejected setpoint_gap_m = {setpoint_gap_m} m: {why}")
+        what = ", ".join(f"{c.name} = {c.value!r}" for c in batch.changes)
+        together = " (set together)" if len(batch.changes) > 1 else ""
+        return self.end("aborted", f"{batch.node} {self._node_name(batch.node)} rejected {what}{together}: {reason}")
+
+    def _node_name(self, node: NodeRole) -> str:
+        return "" if self.rig is None else self.rig.node_of(node)
 
     def request_cancel(self) -> None:
         """End the run with ``canceled`` at the next sample (zero force from then on)."""
@@ -158,7 +243,8 @@ class ExperimentSession:
         """The bag metadata of the run (``None`` before its first sample or without a rig)."""
         if self.run is None or self.rig is None:
             return None
-        return json.loads(self.rig.metadata(self.protocol.name, self.run.metadata_params(), goal_id=goal_id).to_json())
+        params = {**self.run.metadata_params(), "parameter_changes": list(self.applied)}
+        return json.loads(self.rig.metadata(self.protocol.name, params, goal_id=goal_id).to_json())
 
     def summary(self, wall_now_s: float) -> dict[str, Any]:
         """JSON-able record of the experiment (the action result's ``summary_json``)."""
@@ -170,7 +256,7 @@ class ExperimentSession:
             message=message,
             events=self.events,
             event_details=self.event_details,
-            setpoint_changes=self.applied,
+            parameter_changes=self.applied,
             wall_s=None if self.started_s is None else wall_now_s - self.started_s,
         )
         return record

@@ -171,6 +171,9 @@ class HarmonicProtocol(Protocol):
         return (f"harmonic {given}: the analysis measures the second half of the periods ({measured}) "
                 f"and needs more than {min_periods} there; give {longer}")
 
+    def forcing_frequency_hz(self, time_s: float) -> float:
+        return self.freq_hz if self.start_s <= time_s < self._end_s else 0.0
+
     def force_n(self, time_s: float) -> float:
         """The continuous force at ``time_s``, N (for reference and plots; the loop uses ``excitation``)."""
         if self.start_s <= time_s < self._end_s:

@@ -7,12 +7,16 @@ from collections.abc import Mapping
 from typing import TypeGuard
 
 from maglev_experiments.protocols.base import Protocol, ProtocolError
+from maglev_experiments.protocols.coil_sine import CoilSineProtocol
+from maglev_experiments.protocols.force_law import ForceLawProtocol
 from maglev_experiments.protocols.harmonic import HarmonicProtocol
 from maglev_experiments.protocols.impulse import ImpulseProtocol
 from maglev_experiments.protocols.step import SetpointProtocol, StepProtocol
 from maglev_experiments.protocols.sweep import SweepProtocol
 
 _BUILTIN: tuple[type[Protocol], ...] = (
+    CoilSineProtocol,
+    ForceLawProtocol,
     HarmonicProtocol,
     ImpulseProtocol,
     SetpointProtocol,
@@ -45,9 +49,10 @@ def _is_number(value: object) -> TypeGuard[int | float]:
 
 
 def _coerce(field: dataclasses.Field, value: object) -> object:
-    """JSON/YAML to field type: ints into float fields, lists into tuple fields (of floats)."""
+    """JSON/YAML to field type: ints into float fields, lists into tuple fields (of floats), also
+    where a field takes either (``float | tuple[float, ...]``)."""
     annotation = str(field.type)  # the modules use ``from __future__ import annotations``
-    if annotation.startswith("tuple") and isinstance(value, list):
+    if "tuple" in annotation and isinstance(value, list):
         value = tuple(value)
     if "float" in annotation:
         if isinstance(value, tuple):

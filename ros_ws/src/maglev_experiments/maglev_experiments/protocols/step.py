@@ -7,17 +7,20 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 from maglev_experiments.protocols.base import (
+    MAX_GAP_M,
     NO_EXCITATION,
     Excitation,
+    ParameterChange,
     Protocol,
     ProtocolError,
     overlap,
     require_choice,
     require_finite,
+    require_gaps,
 )
 
-#: A set-point above this is taken for a unit mistake (mm given as m); every rig here levitates at ~5 mm.
-MAX_SETPOINT_GAP_M = 0.05
+#: A set-point above this is taken for a unit mistake (mm given as m).
+MAX_SETPOINT_GAP_M = MAX_GAP_M
 
 
 @dataclass(frozen=True)
@@ -98,8 +101,8 @@ class SetpointProtocol(Protocol):
     """Set-point changes with no excitation: at ``change_times_s[i]`` the gap set-point becomes
     ``setpoint_gaps_m[i]`` (e.g. Hata Table 8.2.1: 4.10 mm and 5.90 mm from 5.00 mm).
 
-    The experiment applies :meth:`setpoint_changes` through the controller's ``setpoint_gap_m``
-    parameter; ``excitation`` is always zero.
+    Each is a :class:`~.base.ParameterChange` of the controller's ``setpoint_gap_m``
+    (:meth:`parameter_changes`), first used for the command of its sample; ``excitation`` is always zero.
 
     Parameters
     ----------
@@ -117,19 +120,14 @@ class SetpointProtocol(Protocol):
     duration_s: float = 3.0
 
     def __post_init__(self) -> None:
-        gaps, times = self.setpoint_gaps_m, self.change_times_s
-        for field, values in (("setpoint_gaps_m", gaps), ("change_times_s", times)):
-            if not isinstance(values, tuple) or not values:
-                raise ProtocolError(field, f"must be a non-empty tuple of numbers, got {values!r}")
+        gaps = require_gaps("setpoint_gaps_m", self.setpoint_gaps_m, maximum_m=MAX_SETPOINT_GAP_M)
+        times = self.change_times_s
+        if not isinstance(times, tuple) or not times:
+            raise ProtocolError("change_times_s", f"must be a non-empty tuple of numbers, got {times!r}")
         if len(gaps) != len(times):
             message = f"needs one time per set-point: {len(gaps)}, not {len(times)}"
             raise ProtocolError("change_times_s", message)
         require_finite("duration_s", self.duration_s, positive=True)
-        for i, gap_m in enumerate(self.setpoint_gaps_m):
-            require_finite(f"setpoint_gaps_m[{i}]", gap_m, positive=True)
-            if gap_m >= MAX_SETPOINT_GAP_M:
-                raise ProtocolError(f"setpoint_gaps_m[{i}]", f"{gap_m!r} m is not a levitation gap "
-                                    f"(< {MAX_SETPOINT_GAP_M} m); gaps are in metres")
         previous = -math.inf
         for i, time_s in enumerate(self.change_times_s):
             require_finite(f"change_times_s[{i}]", time_s, nonnegative=True)
@@ -143,8 +141,9 @@ class SetpointProtocol(Protocol):
     def total_duration_s(self) -> float:
         return self.duration_s
 
-    def setpoint_changes(self) -> list[tuple[float, float]]:
-        return [(float(t), float(g)) for t, g in zip(self.change_times_s, self.setpoint_gaps_m, strict=True)]
+    def parameter_changes(self) -> list[ParameterChange]:
+        return [ParameterChange(float(t), "controller", "setpoint_gap_m", float(g))
+                for t, g in zip(self.change_times_s, self.setpoint_gaps_m, strict=True)]
 
     def excitation(self, time_s: float, dt_s: float) -> Excitation:
         return NO_EXCITATION

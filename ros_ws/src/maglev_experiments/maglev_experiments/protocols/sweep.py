@@ -155,6 +155,10 @@ class SweepProtocol(Protocol):
         i = bisect_right(self._starts, time_s) - 1
         return self._plans[i] if 0 <= i and time_s < self._total_s else None
 
+    def forcing_frequency_hz(self, time_s: float) -> float:
+        step = self.step_at(time_s)
+        return 0.0 if step is None else step.freq_hz
+
     def sweep_steps(self, offset_ns: int = 0) -> list[SweepStep]:
         """The steps as bag metadata, in integer ns plus ``offset_ns`` (the stamp at protocol time 0)."""
         from maglev_experiments.bags.metadata import SweepStep  # lazy: the bags package imports rosbags/mcap

@@ -46,6 +46,10 @@ class GraphOptions:
     duration_s: float = 1.0
     initial_gap_offset_m: float = 0.0
     controller_settings: Mapping[str, float | str] = field(default_factory=dict)  # read only
+    #: More parameters of the plant node by name (a fixture, a series resistor, measurement noise:
+    #: ``gap_noise_m``, ``current_noise_a``, ``noise_seed``), each of the parameter's own type (a float
+    #: parameter takes 0.0, not 0); the node refuses an unknown one.
+    plant_settings: Mapping[str, float | int | str | bool] = field(default_factory=dict)
     publish_state: bool = True
     state_decimation: int = 1  # plant_state and /clock on every N-th sample
     record_gaps: bool = True
@@ -181,8 +185,13 @@ def build_rig(options: GraphOptions, context: Context, *, wait_for_force: bool,
             # Peers in this process cannot die apart from it, and an experiment node here may hold
             # the lock-step plant between goals on purpose: no peer timeout.
             Parameter("peer_timeout_s", value=IN_PROCESS_PEER_TIMEOUT_S),
+            *[Parameter(k, value=v) for k, v in options.plant_settings.items()],
         ],
     )
+    unknown = sorted(k for k in options.plant_settings if not plant.has_parameter(k))
+    if unknown:
+        plant.destroy_node()
+        raise ParameterError("plant_settings", f"{unknown[0]} is not a parameter of the plant node")
     controller = ControllerNode(
         context=context,
         parameter_overrides=[

@@ -49,6 +49,12 @@ class RigInfo:
     gains: dict[str, Any] = field(default_factory=dict)
     plant_parameters: dict[str, Any] = field(default_factory=dict)
 
+    def node_of(self, role: str) -> str:
+        """The fully qualified name of the rig's ``"plant"`` or ``"controller"`` node."""
+        if role not in ("plant", "controller"):
+            raise ValueError(f"role: must be 'plant' or 'controller', not {role!r}")
+        return self.plant_node if role == "plant" else self.controller_node
+
     def metadata(self, protocol: str, protocol_params: dict[str, Any], **extra: Any) -> ExperimentMetadata:
         """The bag's ``maglev.experiment`` record for a run of ``protocol`` on this rig."""
         return ExperimentMetadata(

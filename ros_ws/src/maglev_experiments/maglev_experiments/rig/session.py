@@ -217,7 +217,8 @@ def run_experiments(
     Raises
     ------
     ProtocolError
-        A protocol parameter is wrong (nothing is started).
+        A protocol parameter is wrong (nothing is started), or one the in-process rig's rate cannot
+        carry (a frequency at or above its Nyquist rate; attached, the goal aborts naming it).
     GraphError
         ``attach="always"`` and no plant runs, or the graph did not come up in ``start_timeout_s``.
     """
@@ -254,6 +255,9 @@ def _run_session(goals: Sequence[Goal], bag_dir: Path | str, opts: SessionOption
             attached = plant_running(client_node, executor, opts.plant_node, opts.discovery_s)
             if opts.attach == "always" and not attached:
                 raise GraphError(f"no {opts.plant_node} node on this domain within {opts.discovery_s:g} s")
+        if not attached:  # the rate is known: what it cannot carry fails before the bag exists
+            for protocol, params in goals:
+                protocol_from_dict(protocol, params).check_rate(opts.graph.rate_hz)
         recorder = RecorderNode(bag_dir=bag_dir, context=context)
         rig: list[rclpy.node.Node] = []
         if not attached:

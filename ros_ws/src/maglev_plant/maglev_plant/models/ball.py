@@ -12,7 +12,7 @@ import numpy as np
 
 from maglev_plant.errors import ModelArgumentError, ParameterError
 from maglev_plant.models import kernels as kn
-from maglev_plant.models.base import FloatArray, PlantModel
+from maglev_plant.models.base import FloatArray, PlantEvent, PlantModel
 from maglev_plant.params import count, quantity, validate_fields
 
 __all__ = ["BallModel", "BallParameters"]
@@ -108,6 +108,61 @@ class BallModel(PlantModel):
                 f"({self.params.contact_gap_m}, {self.params.drop_gap_m})",
             )
         return gap
+
+    # -- a fixture (Hata 1998 ch. 5: the body pulled against a celluloid shim) -------------------
+    def fixture_parameters(self, params: FloatArray, gap_m: float, travel_m: float) -> FloatArray:
+        """``params`` with the magnet-side stop at ``gap_m`` (the shim, instead of ``contact_gap_m``)
+        and the floor at ``gap_m + travel_m`` (instead of ``drop_gap_m``): the kernels' own stops
+        (``kernels.apply_stops``) then hold the body against the shim while the magnetic force
+        exceeds its weight. ``travel_m = 0`` clamps the body at ``gap_m``.
+
+        Raises
+        ------
+        ParameterError
+            ``fixture_gap_m`` not finite or outside ``(contact_gap_m, drop_gap_m]``;
+            ``fixture_travel_m`` not finite, negative, or reaching below ``drop_gap_m``.
+        """
+        p = self.params
+        gap, travel = float(gap_m), float(travel_m)
+        if not math.isfinite(gap):
+            raise ParameterError("fixture_gap_m", f"must be a finite gap in m, not {gap_m!r}")
+        if not (math.isfinite(travel) and travel >= 0.0):
+            raise ParameterError("fixture_travel_m", f"must be a finite length >= 0 m, not {travel_m!r}")
+        if not p.contact_gap_m < gap <= p.drop_gap_m:
+            raise ParameterError("fixture_gap_m", f"{gap!r} m must lie in (contact_gap_m, drop_gap_m] = "
+                                 f"({p.contact_gap_m!r}, {p.drop_gap_m!r}] m")
+        if gap + travel > p.drop_gap_m:
+            raise ParameterError("fixture_travel_m", f"the fixture's floor fixture_gap_m + fixture_travel_m = "
+                                 f"{gap!r} + {travel!r} = {gap + travel!r} m lies beyond drop_gap_m "
+                                 f"({p.drop_gap_m!r} m)")
+        out = np.array(params, dtype=np.float64, copy=True)
+        out[kn.P_CONTACT] = gap
+        out[kn.P_DROP] = gap + travel
+        return out
+
+    def seated_state(self, x: FloatArray, gap_m: float) -> FloatArray:
+        """``x`` with the body at rest at ``gap_m`` (velocity 0), the coil states unchanged."""
+        out = np.array(x, dtype=np.float64, copy=True)
+        out[0] = float(gap_m)
+        out[1] = 0.0
+        return out
+
+    def fixture_event(self, params: FloatArray, x_before: FloatArray, x_after: FloatArray) -> tuple[PlantEvent, str]:
+        """FIXTURE_HELD when the body came against the shim during the sample, FIXTURE_RELEASED when it
+        left it (whether or not it also reached the floor in that sample), else NONE: landing on or
+        leaving the fixture's floor is no event."""
+        shim = params[kn.P_CONTACT]
+        held_before = kn.stop_status(x_before[0], params) == kn.STATUS_CONTACT
+        held_after = kn.stop_status(x_after[0], params) == kn.STATUS_CONTACT
+        current = float((self.current_matrix @ x_before)[0])
+        if held_after and not held_before:
+            return PlantEvent.FIXTURE_HELD, (f"body came against the fixture's shim at {shim * 1e3:.3f} mm "
+                                             f"(coil current {current:.6g} A at the sample's start)")
+        if held_before and not held_after:
+            return PlantEvent.FIXTURE_RELEASED, (
+                f"body left the fixture's shim at {shim * 1e3:.3f} mm: the drop-off, coil current "
+                f"{current:.6g} A at the sample's start, {float((self.current_matrix @ x_after)[0]):.6g} A at its end")
+        return PlantEvent.NONE, ""
 
     @staticmethod
     def _check_limit(name: str, value: float, lo: float, hi: float, unit: str) -> None:

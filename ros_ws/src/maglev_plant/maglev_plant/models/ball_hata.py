@@ -105,6 +105,13 @@ class BallHata(BallModel):
             return np.array([[0.0, 0.0, 1.0, 1.0, 1.0]])
         return np.array([[0.0, 0.0, 1.0]])
 
+    def series_resistance_parameters(self, params: FloatArray, ohm: float) -> FloatArray:
+        """``params`` with ``r = ohm`` in series with the coil: ``R`` (``R_f`` of the eddy model) becomes
+        ``R + r`` in every coil equation, ``e = (R + r) i + ...`` (Hata's sine test, eq. 5.3, r = 1.30 ohm)."""
+        out = np.array(params, dtype=np.float64, copy=True)
+        out[hk.P_RESISTANCE] += float(ohm)
+        return out
+
     def equilibrium(self, gap_m: float | None = None) -> tuple[FloatArray, FloatArray]:
         """``x_eq`` with ``I0 = (X + x0) sqrt(M g / k)`` (eq. 3.15) and no eddy current,
         ``command_eq = [R I0]`` (eq. 3.16)."""

@@ -19,7 +19,7 @@ from typing import Any, ClassVar, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from maglev_plant.errors import ModelArgumentError, ModelDimensionError
+from maglev_plant.errors import ModelArgumentError, ModelDimensionError, ParameterError
 from maglev_plant.jit_cache import interpreted
 from maglev_plant.linear import LinearModel
 from maglev_plant.models import kernels as kn
@@ -39,12 +39,16 @@ class ParameterSet(Protocol):
 
 
 class PlantEvent(enum.IntEnum):
-    """What happened to the body during a sample (codes of the kernel ``step``)."""
+    """What happened to the body during a sample: the codes of the kernel ``step`` (NONE to
+    RECOVERED), and the two the simulator reports instead while a fixture is engaged (never a
+    kernel code; :meth:`maglev_plant.simulator.PlantSimulator.set_fixture`)."""
 
     NONE = kn.EVENT_NONE
     CONTACT = kn.EVENT_CONTACT  # reached the contact gap: held at the magnet
     DROP = kn.EVENT_DROP  # reached the drop gap: resting on the catcher
     RECOVERED = kn.EVENT_RECOVERED  # left the magnet or the catcher
+    FIXTURE_HELD = 4  # a fixture is engaged: the body came against its shim
+    FIXTURE_RELEASED = 5  # a fixture is engaged: the body left its shim (the drop-off)
 
 
 @dataclass(frozen=True)
@@ -290,6 +294,36 @@ class PlantModel(abc.ABC):
             left = "magnet" if kn.stop_status(x_before[0], p) == kn.STATUS_CONTACT else "catcher"
             return f"body left the {left}: gap {x_after[0] * 1e3:.3f} mm"
         return ""
+
+    # -- test fixtures of the rig (PlantSimulator.set_fixture, set_series_resistance) -------
+    def fixture_parameters(self, params: FloatArray, gap_m: float, travel_m: float) -> FloatArray:
+        """``params`` (a flat kernel vector of this model) with the body's stops moved to a fixture
+        whose shim is at ``gap_m`` and whose floor ``travel_m`` below it; raises ParameterError naming
+        ``fixture_gap_m`` or ``fixture_travel_m``. This model takes none (the ball models do)."""
+        raise ParameterError("fixture_gap_m", f"{self.name} takes no fixture (only the ball models: one body, "
+                             "one gap, whose stops a shim can move)")
+
+    def seated_state(self, x: FloatArray, gap_m: float) -> FloatArray:
+        """``x`` with the body at rest on a fixture's shim at ``gap_m`` (coil states unchanged)."""
+        raise ParameterError("fixture_gap_m", f"{self.name} takes no fixture")
+
+    def fixture_event(self, params: FloatArray, x_before: FloatArray, x_after: FloatArray) -> tuple[PlantEvent, str]:
+        """The event of a sample with a fixture engaged (``params`` from :meth:`fixture_parameters`)
+        whose kernel step reported a stop event: FIXTURE_HELD, FIXTURE_RELEASED or NONE, and a sentence."""
+        raise ParameterError("fixture_gap_m", f"{self.name} takes no fixture")
+
+    def series_resistance_parameters(self, params: FloatArray, ohm: float) -> FloatArray:
+        """``params`` with a resistor of ``ohm`` (finite, >= 0) in series with the coil: ``e = (R + r) i +
+        ...``. Only a voltage-driven coil has a circuit to add it to; this model refuses ``ohm > 0``
+        (ParameterError naming ``series_resistor_ohm``)."""
+        if ohm == 0.0:
+            return params.copy()
+        if self.command_mode == "current":
+            why = ("is current-driven (command_mode 'current'): its amplifier imposes the coil current, so a "
+                   "series resistor does not change it; only a voltage-driven model (ball_hata) takes one")
+        else:
+            why = "has no series-resistor option (only ball_hata)"
+        raise ParameterError("series_resistor_ohm", f"{self.name} {why}")
 
     def linearize(self, gap_m: float | None = None) -> LinearModel:
         """Linearisation at the equilibrium at ``gap_m``; outputs: gaps, then coil currents."""

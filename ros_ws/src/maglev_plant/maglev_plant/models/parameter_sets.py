@@ -28,7 +28,10 @@ from maglev_plant.errors import ParameterError, UnknownModelError
 from maglev_plant.models.base import PlantModel
 from maglev_plant.models.registry import model_class
 
-__all__ = ["PARAMETER_DIR", "list_parameter_sets", "load_model", "load_parameter_set", "parameter_set_path"]
+__all__ = [
+    "PARAMETER_DIR", "list_parameter_sets", "load_model", "load_parameter_set", "parameter_set_path",
+    "read_parameter_file", "write_derived_parameter_set",
+]
 
 PARAMETER_DIR = Path(__file__).resolve().parent.parent / "params"
 """Directory of the parameter sets shipped with the package."""
@@ -144,6 +147,45 @@ def _resolve(set_name_or_path: str | Path) -> Path:
     if "/" in text or "\\" in text or text.endswith((".yaml", ".yml")):
         return Path(text)
     return parameter_set_path(text)
+
+
+def read_parameter_file(set_name_or_path: str | Path) -> tuple[Path, dict[str, Any]]:
+    """The file of a parameter set (a shipped set's name or a YAML path) and its content, with the
+    top-level keys checked (the parameters themselves are checked by :func:`load_parameter_set`)."""
+    path = _resolve(set_name_or_path)
+    return path, _read_file(path)
+
+
+def write_derived_parameter_set(
+    model_name: str,
+    base: str | Path | None,
+    overrides: Mapping[str, float | str],
+    path: Path | str,
+    *,
+    derived_by: str = "maglev",
+) -> Path:
+    """Write ``base`` (a shipped set's name or a YAML path; default: the model's set) with ``overrides``
+    to ``path``, validated by building the model from the file; its ``name`` and ``notes`` say what
+    changed and ``derived_by`` (e.g. ``"maglev experiment --set"``) who changed it.
+
+    Raises
+    ------
+    ParameterError
+        An override that is not a parameter of the set, or a value the model refuses (named).
+    """
+    source, content = read_parameter_file(base or model_class(model_name).default_parameter_set)
+    unknown = [key for key in overrides if key not in content["parameters"]]
+    if unknown:
+        raise ParameterError(unknown[0], f"not a parameter of {content.get('name', source.stem)}", source=str(source))
+    content["parameters"].update(overrides)
+    changes = ", ".join(f"{k}={v:g}" if isinstance(v, float | int) else f"{k}={v}" for k, v in overrides.items())
+    content["name"] = f"{content.get('name', source.stem)}+{changes}"
+    content["notes"] = f"{content.get('notes', '')}\nDerived by {derived_by}: {changes}."
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(yaml.safe_dump(content, sort_keys=False), encoding="utf-8")
+    load_model(model_name, str(out))
+    return out
 
 
 def list_parameter_sets(model_name: str) -> list[str]:

@@ -82,11 +82,13 @@ def _fly_all(results: dict[str, Any], out: Path, timings: dict[str, float]) -> d
     return flights
 
 
-def run(out_dir: Path, *, flights: bool = True) -> dict[str, Any]:
+def run(out_dir: Path, *, flights: bool = True, identification: bool = True) -> dict[str, Any]:
     """Run the reproduction into ``out_dir``; returns the report's summary (JSON-able).
 
     ``flights=False`` skips the plant-node flights (the design and analysis take about a minute,
-    the four flights, at 10 kHz with every topic recorded, about fifteen more here).
+    the four flights, at 10 kHz with every topic recorded, about fifteen more here);
+    ``identification=False`` skips chapter 5 (:mod:`.identification`: three recorded runs through
+    the graph and their identification).
     """
     from maglev_control.robust import (
         DGKOptions,
@@ -175,9 +177,16 @@ def run(out_dir: Path, *, flights: bool = True) -> dict[str, Any]:
     plot_worst_case({"K_mu": wc}, out / "figures" / "worst_case.png", title="worst-case gain (Fig. 9.1)")
     summary["worst_case"] = {"alpha": wc.alpha, "upper": wc.upper, "lower": wc.lower}
     summary["flights"] = _fly_all(results, out, timings) if flights else {}
+    if identification:
+        from maglev_experiments.repro.hata1998.identification import chapter5
+
+        t = time.perf_counter()
+        summary["chapter5"] = chapter5(out / "chapter5")
+        timings["chapter5"] = time.perf_counter() - t
     timings["total"] = time.perf_counter() - t0
     summary["timings_s"] = timings
     summary["comparison"] = _comparison(results, THESIS_REFERENCE, summary["gnom"])
+    summary["report_dir"] = str(out)
     (out / "report.md").write_text(_report(summary), encoding="utf-8")
     summary["report"] = str(out / "report.md")
     return _plain(summary)
@@ -276,6 +285,10 @@ def _report(summary: dict[str, Any]) -> str:
         "",
     ]
     lines += _flight_report(summary["flights"])
+    if summary.get("chapter5"):
+        from maglev_experiments.repro.hata1998.identification import report_lines
+
+        lines += report_lines(summary["chapter5"], Path(summary["report_dir"]))
     return "\n".join(lines)
 
 
