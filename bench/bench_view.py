@@ -165,6 +165,9 @@ def main(argv: list[str] | None = None) -> list[Figure]:
     args, _ = parser.parse_known_args(argv)
     pin_cpus(not args.no_pin)
     n = args.runs
+    # Not counted: the first graph of a process runs about 20 % faster than the ones after it (9.6-10k
+    # against ~8k samples/s in every probe here), and as the first unwatched run it raised the baseline.
+    graph_steps_per_s(min(args.seconds, 10.0))
     unwatched = [graph_steps_per_s(args.seconds)]
     idle, beside, beside_got = beside_runs(args.seconds, n)
     unwatched.append(graph_steps_per_s(args.seconds))
