@@ -132,12 +132,11 @@ def model_command(bags: Sequence[Path], out: Path, *, base: str | None = None, n
             raise
         raise CliError(f"--base {base_set}: {str(exc).removeprefix('base: ')}") from None
     written = write_parameter_set(content, out)
+    keys = (["force_constant_n_m2_a2", "gap_offset_m"] if force is not None else []) + (
+        ["resistance_ohm", "inductance_h"] if coil is not None else [])
     return {"params_file": str(written), "model": meta.model, "base": base_set, "name": content["name"],
             "force_law": None if force is None else force.summary(), "coil": None if coil is None else coil.summary(),
-            "changed": {k: content["parameters"][k] for k in ("force_constant_n_m2_a2", "gap_offset_m",
-                                                               "resistance_ohm", "inductance_h")
-                        if (k in ("force_constant_n_m2_a2", "gap_offset_m") and force is not None)
-                        or (k in ("resistance_ohm", "inductance_h") and coil is not None)}}
+            "changed": {key: content["parameters"][key] for key in keys}}
 
 
 def model_text(r: Mapping[str, Any]) -> str:
