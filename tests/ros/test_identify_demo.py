@@ -95,3 +95,5 @@ def test_a_bag_of_the_wrong_experiment_is_refused_by_name(demo, capsys):
     assert wrong.code == 2 and "coil_sine" in wrong.err and "force_law" in wrong.err
     mixed = run_cli(["identify", "model", str(out / "figures"), "--out", str(out / "x.yaml")], capsys)
     assert mixed.code == 2
+    twice = run_cli(["identify", "coil", str(out / "coil_sine"), str(out / "coil_sine")], capsys)
+    assert twice.code == 2 and "given twice" in twice.err  # (its points would count twice)

@@ -273,13 +273,22 @@ def experiment_command(
             shutil.copy(scratch / "plant_params.yaml", bag / "plant_params.yaml")
         shutil.rmtree(scratch, ignore_errors=True)
     result = session_dict(session, graph, label)
-    if analyze and session.samples > 0:
+    identified = {p.name for p in protocols} & IDENTIFICATION_COMMANDS.keys()
+    if analyze and session.samples > 0 and identified:  # (their analysis is maglev identify's)
+        name = sorted(identified)[0]
+        result["analysis_error"] = (f"{name}: a bag of Hata's identification tests; identify it with "
+                                    f"`maglev identify {IDENTIFICATION_COMMANDS[name]} {bag}`")
+    elif analyze and session.samples > 0:
         try:
             options = AnalyzeOptions(sweep=SweepOptions(jump_ratio=jump_ratio))
             result["analysis"] = analyze_command(bag, options=options, plots_dir=plots_dir)
         except (AnalysisError, ValueError, CliError) as exc:
             result["analysis_error"] = harmonic_shortfall(exc, protocols) or one_line(str(exc))
     return result
+
+
+#: The identification protocols and the ``maglev identify`` command that analyses their bags.
+IDENTIFICATION_COMMANDS = {"force_law": "force-law", "coil_sine": "coil"}
 
 
 def session_dict(session: SessionResult, graph: GraphOptions, param_set: str) -> dict[str, Any]:

@@ -145,6 +145,10 @@ class ForceLawIdentification:
 def _recordings(bags: Sequence[Path | str], protocol: str) -> list[IdentificationRecording]:
     if not bags:
         raise IdentificationInputError("bags", f"need at least one {protocol} bag")
+    resolved = [Path(b).resolve() for b in bags]
+    twice = next((b for i, b in enumerate(resolved) if b in resolved[:i]), None)
+    if twice is not None:  # (its points would count twice, and the intervals shrink for nothing)
+        raise IdentificationInputError("bags", f"{twice} is given twice")
     return [load_recording(bag, protocol) for bag in bags]
 
 
@@ -157,7 +161,8 @@ def identify_force_law(bags: Sequence[Path | str], *, mass_kg: float | None = No
     Raises
     ------
     RecordingError, IdentificationInputError
-        A bag is not a force-law recording, or fewer than two segments gave a drop-off current.
+        A bag is not a force-law recording, or fewer than three segments (at two gaps) gave a drop-off
+        current.
     """
     recordings = _recordings(bags, FORCE_LAW)
     constants = rig_constants(recordings[0], mass_kg=mass_kg, gravity_m_s2=gravity_m_s2,
@@ -171,22 +176,24 @@ def identify_force_law(bags: Sequence[Path | str], *, mass_kg: float | None = No
             drop_offs.append(drop_off_current(rec.time_s[window], rec.gap_m[window], rec.current_a[window],
                                               seg.shim_gap_m, options=options))
     good = [d for d in drop_offs if d.success]
-    if len({d.shim_gap_m for d in good}) < 2:
+    if len(good) < 3 or len({d.shim_gap_m for d in good}) < 2:  # (a line with intervals: one dof at least)
         failed = "; ".join(f"{d.shim_gap_m * 1e3:.3f} mm: {d.message}" for d in drop_offs if not d.success)
-        raise IdentificationInputError("bags", f"{len(good)} of {len(drop_offs)} segments gave a drop-off "
-                                               f"current at fewer than 2 distinct gaps ({failed})")
+        raise IdentificationInputError("bags", f"{len(good)} of {len(drop_offs)} shim segments gave a drop-off "
+                                               "current; the line (5.2) with its intervals needs 3 or more, at 2 "
+                                               f"gaps or more{f' ({failed})' if failed else ''}")
     gap = np.array([d.shim_gap_m for d in good])
     current = np.array([d.drop_current_a for d in good])
     se = np.array([d.drop_current_a_se for d in good])
     sigma = se if np.all(np.isfinite(se) & (se > 0)) else None
     weight, at = constants.weight_n, constants.operating_gap_m
     line = fit_ideal_force_law(gap, current, weight, current_sigma_a=sigma, operating_gap_m=at, confidence=confidence)
+    distinct = len(set(gap.tolist()))
     tangent = None
-    if len(set(gap.tolist())) >= 3:  # (a tangent of a quadratic needs three gaps)
+    if distinct >= 3:  # (a tangent of a quadratic needs three gaps)
         tangent = fit_ideal_force_law(gap, current, weight, current_sigma_a=sigma, method="tangent",
                                       operating_gap_m=at, confidence=confidence)
     selection = None
-    if len(gap) >= 4:
+    if distinct >= 4:  # (B.11's three parameters, and one degree of freedom)
         selection = select_force_law(gap, current, weight, current_sigma_a=sigma, confidence=confidence)
     return ForceLawIdentification(tuple(r.bag for r in recordings), constants, tuple(drop_offs), line, tangent,
                                   selection)
