@@ -194,11 +194,13 @@ def _handle_model(args: argparse.Namespace) -> int:
 
 
 def _handle_demo(args: argparse.Namespace) -> int:
-    import sys
     import tempfile
 
-    from maglev_experiments.progress import progress_enabled
-    from maglev_experiments.rig.identification import IdentificationDemoOptions, run_identification_demo
+    from maglev_experiments.rig.identification import (
+        IdentificationDemoOptions,
+        run_identification_demo,
+        stage_printer,
+    )
 
     plant = load_plant(args.model, args.params)  # (a bad --model or --params named as such)
     if plant.command_mode != "voltage":
@@ -214,13 +216,7 @@ def _handle_demo(args: argparse.Namespace) -> int:
     for sub in ("force_law", "coil_sine"):
         if (out / sub).exists():
             raise CliError(f"--out {out}: holds {sub}/ already; a bag is never overwritten: give a new directory")
-    verbose = progress_enabled()
-
-    def stage(label: str) -> None:
-        if verbose:
-            print(f"maglev identify demo: {label}", file=sys.stderr, flush=True)
-
-    result = run_identification_demo(out, options, on_stage=stage,
+    result = run_identification_demo(out, options, on_stage=stage_printer("maglev identify demo"),
                                      figures_dir=None if args.no_plots else out / "figures")
     emit(result, args.json, demo_text)
     return 0

@@ -29,7 +29,7 @@ from maglev_experiments.protocols.coil_sine import CoilSineProtocol
 from maglev_experiments.protocols.force_law import ForceLawProtocol
 
 __all__ = ["HATA_FREQUENCIES_HZ", "IdentificationDemoOptions", "plan_experiments", "record_experiment",
-           "run_identification_demo", "thesis_gnom"]
+           "run_identification_demo", "stage_printer", "thesis_gnom"]
 
 #: Hata's sine test: 23 frequencies over 1-300 Hz (5.1.3), here log-spaced.
 HATA_FREQUENCIES_HZ = tuple(float(f) for f in np.round(np.geomspace(1.0, 300.0, 23), 3))
@@ -39,6 +39,20 @@ DEMO_GAPS_M = tuple(float(g) for g in np.round(np.linspace(3.0e-3, 8.8e-3, 12), 
 #: Gnom (5.6) as printed: gain (m/V s^-3) and poles (rad/s).
 THESIS_GNOM_GAIN = -28.9
 THESIS_GNOM_POLES = (-77.8, -28.8, 77.8)
+
+
+def stage_printer(prefix: str) -> Callable[[str], None]:
+    """An ``on_stage`` that says each stage on stderr when progress shows (a terminal, or
+    ``--progress``; :func:`maglev_experiments.progress.progress_enabled`), else nothing."""
+    import sys
+
+    from maglev_experiments.progress import progress_enabled
+
+    def say(label: str) -> None:
+        if progress_enabled():
+            print(f"{prefix}: {label}", file=sys.stderr, flush=True)
+
+    return say
 
 
 def thesis_gnom() -> tuple[tuple[complex, ...], float]:

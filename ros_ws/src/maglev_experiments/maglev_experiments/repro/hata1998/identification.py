@@ -40,18 +40,22 @@ def chapter5(out: Path) -> dict[str, Any]:
         plan_experiments,
         record_experiment,
         run_identification_demo,
+        stage_printer,
     )
     from maglev_plant.models.parameter_sets import write_derived_parameter_set
 
     out.mkdir(parents=True, exist_ok=True)
     options = IdentificationDemoOptions(frequencies_hz=HATA_FREQUENCIES_HZ)
-    nominal = run_identification_demo(out / "model_A", options, figures_dir=out / "figures")
+    say = stage_printer("maglev repro hata1998: chapter 5")
+    nominal = run_identification_demo(out / "model_A", options, figures_dir=out / "figures", on_stage=say)
     figures = dict(nominal["figures"])
     eddy_params = write_derived_parameter_set("ball_hata", "hata1998", {"coil_model": "eddy"},
                                               out / "eddy" / "hata1998_eddy.yaml",
                                               derived_by="maglev repro hata1998 (chapter 5)")
     eddy_options = IdentificationDemoOptions(params=str(eddy_params), frequencies_hz=HATA_FREQUENCIES_HZ)
     _, _, coil_plan = plan_experiments(eddy_options)
+    say(f"coil sine test on the eddy-current coil: {len(coil_plan.frequencies_hz)} frequencies, "
+        f"{coil_plan.total_duration_s:.1f} s of plant time")
     eddy_run = record_experiment(coil_plan, out / "eddy" / "coil_sine", eddy_options, eddy_options.coil_rate_hz)
     eddy = identify_coil([out / "eddy" / "coil_sine"])
     figures.update(coil_figures(eddy, out / "figures", prefix="coil_eddy"))
