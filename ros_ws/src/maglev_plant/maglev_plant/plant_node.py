@@ -19,17 +19,11 @@ and counts the samples it computed late (:mod:`maglev_plant.realtime`, published
 The plant holds the rig's claim (:mod:`maglev_plant.rig_claim_ros`): a second plant on the same
 domain and namespace is a SECOND_PLANT event in both, and the one that started later stops.
 
-Identification (Hata 1998 ch. 5; ``PlantSimulator.set_fixture``, ``set_series_resistance`` and
-``MeasurementNoise`` in :mod:`maglev_plant.simulator`):
-``fixture_gap_m`` (0 = none) engages a fixture, seating the body on its shim (each time it is set, also
-to the same value), and ``fixture_travel_m`` is the fall to its floor (set while a fixture is engaged,
-it re-engages it, seating the body again); ``series_resistor_ohm`` puts a resistor in series with a
-voltage-driven coil; ``gap_noise_m``, ``current_noise_a`` and ``noise_seed`` (read-only) add seeded
-sensor noise. A change is validated in the on-set callback (a rejected one changes nothing and its
-reason names the parameter) and applied there between two samples: before the next advance in
-lock-step (the executor runs one callback at a time), under the sample lock in realtime. While a
-fixture is engaged the body's stop events are FIXTURE_HELD and FIXTURE_RELEASED on ``plant_events``,
-neither a fault; landing on the fixture's floor is no event.
+Its parameters are declared from one table (:mod:`maglev_plant.plant_parameters`); the fixture,
+series resistor and sensor noise of an identification (Hata 1998 ch. 5) are validated and applied
+between two samples (:mod:`maglev_plant.rig_options`): before the next advance in lock-step (the
+executor runs one callback at a time), under the sample lock in realtime. While a fixture is
+engaged the body's stop events are FIXTURE_HELD and FIXTURE_RELEASED, neither a fault.
 """
 
 from __future__ import annotations
@@ -40,12 +34,12 @@ import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, TypeVar
+from typing import Any
 
 import numpy as np
 from builtin_interfaces.msg import Time
 from maglev_interfaces.msg import CoilCommand, PlantEvent
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.task import Future
@@ -70,17 +64,16 @@ from maglev_plant.metronome import Metronome, RealtimePacer
 from maglev_plant.models import load_model
 from maglev_plant.models.base import PlantEvent as PlantEventKind
 from maglev_plant.plant_diagnostics import PlantHealth, diagnostic_array
+from maglev_plant.plant_parameters import declare_plant_parameters
 from maglev_plant.process import EXIT_FAULT
 from maglev_plant.realtime import RealtimeSchedule
 from maglev_plant.rig_claim import Claim
 from maglev_plant.rig_claim_ros import ClaimWatcher
 from maglev_plant.rig_options import RIG_PARAMETERS, apply_rig_options, noise_of
 from maglev_plant.ros_spin import run_node_process
-from maglev_plant.simulator import DEFAULT_FIXTURE_TRAVEL_M, PlantSimulator, Sample
+from maglev_plant.simulator import PlantSimulator, Sample
 from maglev_plant.steady_timer import steady_timer
 from maglev_plant.wire import WireFormatError
-
-_Value = TypeVar("_Value")  # a parameter's value type (str, float, bool)
 
 MODE_OF = {"current": CoilCommand.MODE_CURRENT, "voltage": CoilCommand.MODE_VOLTAGE}
 EVENT_MSG_KIND = {
@@ -129,51 +122,20 @@ class PlantNode(Node):
 
     def __init__(self, *, node_name: str = "maglev_plant", **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
-        d = self._declare
-        model_name = d("model", "ball_inoue", "Plant model: ball_inoue | ball_hata", read_only=True)
-        params = d("params", "", "Parameter set name or YAML path ('' = the model's default set)", read_only=True)
-        rate_hz = d("rate_hz", 1000.0, "Sample rate in Hz (held-input period 1/rate_hz)", read_only=True)
-        self.mode = d("mode", "lockstep", "lockstep | realtime", read_only=True)
-        offset_m = d("initial_gap_offset_m", 0.0, "Initial gap minus the equilibrium gap, m", read_only=True)
-        self.wait_for_force = d("wait_for_force", False, "Lock-step also waits for the force of each sample")
-        self.duration_s = d("duration_s", 0.0, "Stop advancing after this simulated time, s (0 = never)")
-        self.publish_state = d("publish_state", True, "Publish the truth state on plant_state every sample")
-        self.publish_clock = d("publish_clock", True, "Publish /clock every sample")
-        self.state_decimation = d("state_decimation", 1, "Publish plant_state and /clock on every N-th sample "
-                                  "only (1 = every sample); gap and coil_current always go out every sample",
-                                  read_only=True)
-        self.peer_timeout_s = d("peer_timeout_s", 3.0, "Lock-step: a peer silent this long is a PEER_TIMEOUT, s")
-        fixture_gap_m = d("fixture_gap_m", 0.0, "Gap of a fixture's shim the body is held against, m (0 = no "
-                          "fixture; ball models): each set seats the body there at rest (also to the same value); "
-                          "the body leaves it (FIXTURE_RELEASED) when the magnetic force falls below its weight")
-        fixture_travel_m = d("fixture_travel_m", DEFAULT_FIXTURE_TRAVEL_M, "Fall from a fixture's shim to its "
-                             "floor, m (0 = the body clamped at fixture_gap_m); set while a fixture is "
-                             "engaged, it re-engages it, seating the body on the shim again")
-        series_ohm = d("series_resistor_ohm", 0.0, "Resistor in series with the coil, ohm (0 = none; "
-                       "voltage-driven models): e = (R + r) i + L di/dt (Hata eq. 5.3, r = 1.30 ohm)")
-        gap_noise_m = d("gap_noise_m", 0.0, "Rms of Gaussian noise added to each gap ahead of the ADC, m "
-                        "(0 = none; plant_state stays the truth)", read_only=True)
-        current_noise_a = d("current_noise_a", 0.0, "Rms of Gaussian noise added to each published coil "
-                            "current, A (0 = none)", read_only=True)
-        noise_seed = d("noise_seed", 0, "Seed of the measurement noise (integer >= 0): the same seed gives "
-                       "the same noise at each sample index", read_only=True)
-        if self.mode not in ("lockstep", "realtime"):
-            raise MaglevPlantError(f"mode must be 'lockstep' or 'realtime', not {self.mode!r}")
-        if self.state_decimation < 1:
-            raise MaglevPlantError(f"state_decimation must be an integer >= 1, not {self.state_decimation}")
-        for name, value in (("rate_hz", rate_hz), ("peer_timeout_s", self.peer_timeout_s),
-                            ("duration_s", self.duration_s)):
-            may_be_zero = name == "duration_s"
-            if not (math.isfinite(value) and value >= 0.0) or (not may_be_zero and value == 0.0):
-                allowed = ">= 0 (0 = never stop)" if may_be_zero else "> 0"
-                raise MaglevPlantError(f"{name} must be a finite number {allowed}, not {value!r}")
+        v = declare_plant_parameters(self)
+        self.mode = v["mode"]
+        self.wait_for_force = v["wait_for_force"]
+        self.duration_s = v["duration_s"]
+        self.publish_state = v["publish_state"]
+        self.publish_clock = v["publish_clock"]
+        self.state_decimation = v["state_decimation"]
+        self.peer_timeout_s = v["peer_timeout_s"]
+        model_name, rate_hz = v["model"], v["rate_hz"]
         self.add_on_set_parameters_callback(self._validate_parameters)
 
-        model = load_model(model_name, params or None)
-        noise = noise_of({"gap_noise_m": gap_noise_m, "current_noise_a": current_noise_a, "noise_seed": noise_seed})
-        self.sim = PlantSimulator(model, rate_hz, offset_m, noise=noise)
-        self._apply_rig({"fixture_gap_m": fixture_gap_m, "fixture_travel_m": fixture_travel_m,
-                         "series_resistor_ohm": series_ohm}, set() if fixture_gap_m == 0.0 else {"fixture_gap_m"})
+        model = load_model(model_name, v["params"] or None)
+        self.sim = PlantSimulator(model, rate_hz, v["initial_gap_offset_m"], noise=noise_of(v))
+        self._apply_rig({k: v[k] for k in RIG_PARAMETERS}, {"fixture_gap_m"} if v["fixture_gap_m"] else set())
         self.command_mode = MODE_OF[model.command_mode]
         self._state_names = list(model.state_names)
         self._held_command = self.sim.command_eq.copy()
@@ -264,11 +226,6 @@ class PlantNode(Node):
             self.finished_future.set_result(True)
 
     # -- parameters ----------------------------------------------------------------
-    def _declare(self, name: str, default: _Value, description: str, read_only: bool = False) -> _Value:
-        # (typed as its default: the parameter is declared with the default's type)
-        descriptor = ParameterDescriptor(description=description, read_only=read_only)
-        return self.declare_parameter(name, default, descriptor).value
-
     def _rig_values(self) -> dict[str, float]:
         return {name: self.get_parameter(name).value for name in RIG_PARAMETERS}
 
