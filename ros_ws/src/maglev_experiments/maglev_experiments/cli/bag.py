@@ -6,7 +6,6 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -32,7 +31,7 @@ from maglev_experiments.cli.common import (
     real,
 )
 from maglev_experiments.progress import ProgressLine, progress_enabled
-from maglev_experiments.protocols import HarmonicProtocol
+from maglev_experiments.protocols import HarmonicProtocol, protocol_from_recorded
 
 
 def info_command(path: Path) -> dict[str, Any]:
@@ -83,14 +82,14 @@ def harmonic_shortfall(path: Path, exc: AnalysisInputError, options: AnalyzeOpti
         return None
     if meta.experiment is None or meta.experiment.protocol != HarmonicProtocol.name:
         return None
-    names = {f.name for f in dataclasses.fields(HarmonicProtocol)}
-    params = {k: v for k, v in meta.experiment.protocol_params.items() if k in names}
+    params = dict(meta.experiment.protocol_params)
     if params.get("n_periods") is not None:  # the metadata adds the duration_s it implies
         params.pop("duration_s", None)
     try:
-        protocol = HarmonicProtocol(**params)
+        protocol = protocol_from_recorded(HarmonicProtocol.name, params)
     except (TypeError, ValueError):
         return None
+    assert isinstance(protocol, HarmonicProtocol)
     min_periods = (options or AnalyzeOptions()).sweep.min_periods
     return protocol.analysis_shortfall(min_periods)
 

@@ -22,7 +22,7 @@ from maglev_experiments.bags.errors import LayoutError, TopicSelectionError
 from maglev_experiments.bags.metadata import ExperimentMetadata
 from maglev_experiments.bags.typestore import COIL_COMMAND, COIL_CURRENT, EXTERNAL_FORCE, GAP_MEASUREMENT
 from maglev_experiments.identification.errors import RecordingError
-from maglev_experiments.protocols import Protocol, ProtocolError, protocol_from_dict
+from maglev_experiments.protocols import Protocol, ProtocolError, protocol_from_recorded
 
 __all__ = ["IdentificationRecording", "load_recording"]
 
@@ -128,7 +128,7 @@ def load_recording(bag_dir: Path | str, protocol: str | tuple[str, ...] | None =
     if t0_ns is None:
         raise RecordingError("protocol_params.t0_ns", f"{bag}: the experiment never started (no t0_ns)")
     try:
-        rebuilt = _protocol_of(meta.protocol, params)
+        rebuilt = protocol_from_recorded(meta.protocol, params)
     except ProtocolError as exc:
         raise RecordingError(f"protocol_params.{exc.field}", f"{bag}: {exc}") from None
     with McapBag(bag) as reader:
@@ -157,12 +157,3 @@ def load_recording(bag_dir: Path | str, protocol: str | tuple[str, ...] | None =
         voltage_v=_by_index(command, "value", index) + _by_index(force, "actuator_offset", index),
     )
 
-
-def _protocol_of(name: str, params: dict) -> Protocol:
-    """The protocol as it ran: its own fields from the metadata (the run's additions dropped)."""
-    import dataclasses
-
-    from maglev_experiments.protocols import get_protocol
-
-    fields = {f.name for f in dataclasses.fields(get_protocol(name))}
-    return protocol_from_dict(name, {k: v for k, v in params.items() if k in fields})

@@ -12,7 +12,12 @@ from maglev_experiments.protocols.coil_sine import CoilSineProtocol, SineSegment
 from maglev_experiments.protocols.force_law import ForceLawProtocol, ForceLawSegment
 from maglev_experiments.protocols.harmonic import HarmonicProtocol
 from maglev_experiments.protocols.impulse import ImpulseProtocol
-from maglev_experiments.protocols.registry import get_protocol, list_protocols, protocol_from_dict
+from maglev_experiments.protocols.registry import (
+    get_protocol,
+    list_protocols,
+    protocol_from_dict,
+    protocol_from_recorded,
+)
 from maglev_experiments.protocols.step import SetpointProtocol, StepProtocol
 from maglev_experiments.protocols.sweep import SweepProtocol, SweepStepPlan
 
@@ -34,4 +39,5 @@ __all__ = [
     "get_protocol",
     "list_protocols",
     "protocol_from_dict",
+    "protocol_from_recorded",
 ]

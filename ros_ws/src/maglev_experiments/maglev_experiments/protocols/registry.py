@@ -75,3 +75,10 @@ def protocol_from_dict(name: str, values: Mapping[str, object]) -> Protocol:
         if required and key not in values:
             raise ProtocolError(key, f"is required by {name}")
     return cls(**{key: _coerce(fields[key], value) for key, value in values.items()})
+
+
+def protocol_from_recorded(name: str, params: Mapping[str, object]) -> Protocol:
+    """The protocol a bag's metadata records (``protocol_params``): its own fields of ``params``, the
+    run's additions (``t0_ns``, ``start_sample_index``, ``segments_ns``, ...) left out."""
+    fields = {f.name for f in dataclasses.fields(get_protocol(name))}
+    return protocol_from_dict(name, {key: value for key, value in params.items() if key in fields})

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from maglev_experiments.identification import compare_models, hata_nominal, nominal_from_linear
+from maglev_experiments.identification import compare_models, hata_nominal, magnet_gains, nominal_from_linear
 from maglev_experiments.identification.parameter_file import identified_parameter_set, write_parameter_set
 from maglev_experiments.identification.workflow import identify_coil, identify_force_law
 from maglev_experiments.protocols.coil_sine import CoilSineProtocol
@@ -174,11 +174,10 @@ def run_identification_demo(out_dir: Path | str, options: IdentificationDemoOpti
              "resistance_ohm": p.resistance_ohm, "mass_kg": p.mass_kg, "coil_model": getattr(p, "coil_model", "")}
     op = force_law.line.operating_point
     if op is not None:
-        truth.update(current_a=p.equilibrium_current_a(op.gap_m),
-                     kx_n_per_m=2 * p.force_constant_n_m2_a2 * p.equilibrium_current_a(op.gap_m) ** 2
-                     / (op.gap_m + p.gap_offset_m) ** 3,
-                     ki_n_per_a=2 * p.force_constant_n_m2_a2 * p.equilibrium_current_a(op.gap_m)
-                     / (op.gap_m + p.gap_offset_m) ** 2)
+        gains = magnet_gains(k_n_m2_a2=p.force_constant_n_m2_a2, x0_m=p.gap_offset_m, gap_m=op.gap_m,
+                             weight_n=p.mass_kg * p.gravity_m_s2)
+        truth.update(current_a=gains.current_a, kx_n_per_m=gains.kx_n_per_m, ki_n_per_a=gains.ki_n_per_a)
+
     def against(poles: Any, gain: float) -> dict[str, Any]:
         return compare_models(identified.poles_rad_s, identified.high_frequency_gain, poles, gain).to_dict()
 
