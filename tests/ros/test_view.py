@@ -11,6 +11,7 @@ import signal
 import subprocess
 import time
 from collections.abc import Iterator
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -53,6 +54,27 @@ def announced_port(proc: subprocess.Popen) -> int:
     proc.kill()
     out, err = proc.communicate()
     raise AssertionError(f"maglev view did not announce its port: {out} {err}")
+
+
+def relay_servers_of(pid: int) -> list[int]:
+    """The Foxglove server processes (``live.relay``) that process ``pid`` started and that run now."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        try:
+            ppid = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            if ppid == pid and b"maglev_experiments.live.relay" in (entry / "cmdline").read_bytes():
+                found.append(int(entry.name))
+        except (OSError, ValueError, IndexError):  # (not a process, or one that ended meanwhile)
+            continue
+    return found
+
+
+def assert_ended(pids: list[int]) -> None:
+    """Each of ``pids`` ends within START_TIMEOUT_S (they are not our children: watch /proc)."""
+    deadline = time.monotonic() + START_TIMEOUT_S
+    while any(Path(f"/proc/{p}").exists() for p in pids) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not [p for p in pids if Path(f"/proc/{p}").exists()], f"left running: {pids}"
 
 
 def finish(proc: subprocess.Popen) -> dict:
@@ -128,11 +150,14 @@ def test_up_with_a_view_serves_the_graph_from_its_own_process(max_rate_hz: float
                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         port = announced_port(up)
+        servers = relay_servers_of(up.pid)
+        assert len(servers) == 1  # the view's server: a process of its own, so it takes no GIL from the rig
         with FoxgloveClient.open(port) as client:
             assert client.wait_for(lambda c: "/gap" in c.channels, START_TIMEOUT_S), client.channels.keys()
             client.subscribe("/gap")
             assert client.wait_for(lambda c: len(c.of("/gap")) >= 200, START_TIMEOUT_S)
         report = finish(up)
+        assert_ended(servers)
     finally:
         if up.poll() is None:
             up.kill()
@@ -147,9 +172,42 @@ def test_up_with_a_view_serves_the_graph_from_its_own_process(max_rate_hz: float
     assert report["stopped"] and report["samples"] > index[-1]
 
 
-def test_a_view_in_a_graph_goes_with_the_graph() -> None:
+def test_an_experiment_with_a_view_is_watched_live_from_its_own_process(tmp_path) -> None:
+    """``maglev experiment --view``: the recorded run is served as it happens, from the process that
+    runs it; a stop ends the experiment, its bag and the view's server."""
+    bag = tmp_path / "bag"
+    exp = subprocess.Popen(python_module("maglev_experiments.cli.main", "experiment", "harmonic", "--param",
+                                         "freq_hz=12", "--param", "amplitude_n=0.05", "--param", "duration_s=600",
+                                         "--bag", str(bag), "--attach", "never", "--view", "0", "--no-analysis",
+                                         "--json"),
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        port = announced_port(exp)
+        servers = relay_servers_of(exp.pid)
+        assert len(servers) == 1
+        with FoxgloveClient.open(port) as client:
+            assert client.wait_for(lambda c: {"/gap", "/force"} <= c.channels.keys(), START_TIMEOUT_S), \
+                client.channels.keys()
+            client.subscribe("/gap", "/force")
+            assert client.wait_for(lambda c: len(c.of("/gap")) >= 200 and c.of("/force"), START_TIMEOUT_S)
+        stop_and_time(exp, signal.SIGTERM)
+        assert_ended(servers)
+    finally:
+        if exp.poll() is None:
+            exp.kill()
+        exp.wait()
+    store = maglev_typestore()
+    index = np.array([store.deserialize_cdr(d, GAP_MEASUREMENT).sample_index for _, d in client.of("/gap")])
+    assert np.all(np.diff(index) == 1)  # every sample from the moment it subscribed, in order
+    recorded = {m.data for m in BagPlayback(bag).messages() if m.topic == "/gap"}
+    assert {d for _, d in client.of("/gap")} <= recorded  # what was watched is what was recorded
+
+
+@pytest.mark.parametrize("server_process", [False, True])
+def test_a_view_in_a_graph_goes_with_the_graph(server_process: bool) -> None:
     """A view node among a graph's nodes stops its server and its thread when the graph is torn down
-    (``close_graph`` calls ``on_exit``): graph after graph in one process left servers behind."""
+    (``close_graph`` calls ``on_exit``): graph after graph in one process left servers behind. A
+    server in a process of its own (``maglev up --view``'s) ends with the graph too."""
     import threading
 
     from maglev_experiments.live.bridge import FoxgloveBridge
@@ -159,13 +217,15 @@ def test_a_view_in_a_graph_goes_with_the_graph() -> None:
     views: list[ViewNode] = []
 
     def view(context):
-        views.append(ViewNode(port=0, context=context))
+        views.append(ViewNode(port=0, context=context, server_process=server_process))
         return views[-1:]
 
     for _ in range(2):
         run = run_graph(GraphOptions(duration_s=0.2), extra_nodes=view, wait_for_force=False)
         assert run.samples >= 200 and not run.faulted
-    assert not [t for t in threading.enumerate() if t.name == "foxglove-flush"]
+    assert not [t for t in threading.enumerate() if t.name.startswith("foxglove-")]
+    if server_process:
+        assert all(v.bridge._proc.poll() == 0 for v in views)  # ended by itself, when its pipe closed
     for v in views:  # its port is free again
         FoxgloveBridge(port=v.bridge.port).close()
 

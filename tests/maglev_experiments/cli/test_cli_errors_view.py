@@ -17,6 +17,15 @@ CASES = {
         (["--bag", "{d}", "--rate", "0"], ["--rate", "> 0"]),
         (["--max-rate-hz", "-5"], ["--max-rate-hz", "Hz"]),
     ],
+    # the view of a rig's own process: refused before the rig (or the experiment's bag) exists
+    "rig": [
+        (["up", "--view-max-rate-hz", "200"], ["--view-max-rate-hz", "--view"]),
+        (["up", "--view", "70000"], ["--view", "65535"]),
+        (["up", "--view", "--view-max-rate-hz", "-1"], ["--view-max-rate-hz", "Hz"]),
+        (["up", "--view", "--processes", "separate"], ["--view", "--processes one"]),
+        (["experiment", "step", "--bag", "{d}/bag", "--view-max-rate-hz", "200"], ["--view-max-rate-hz", "--view"]),
+        (["experiment", "step", "--bag", "{d}/bag", "--view", "http"], ["--view", "not a port"]),
+    ],
 }
 
 
@@ -31,3 +40,10 @@ def dirs(tmp_path):
 def test_view_refuses(case, dirs, capsys):
     argv, names = case
     check(["view", *(a.replace("{d}", str(dirs)) for a in argv)], names, capsys)
+
+
+@pytest.mark.parametrize("case", CASES["rig"], ids=lambda c: " ".join(c[0]))
+def test_a_rigs_view_refuses(case, dirs, capsys):
+    argv, names = case
+    check([a.replace("{d}", str(dirs)) for a in argv], names, capsys)
+    assert not (dirs / "bag").exists()  # nothing started: no bag

@@ -10,7 +10,7 @@ import re
 import shutil
 import sys
 import tempfile
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -36,6 +36,7 @@ from maglev_experiments.cli.common import (
     real,
     split_law_settings,
 )
+from maglev_experiments.cli.view import rig_view, rig_view_options
 from maglev_experiments.progress import ProgressLine, progress_enabled
 from maglev_experiments.protocols import (
     CoilSineProtocol,
@@ -239,8 +240,10 @@ def experiment_command(
     plots_dir: Path | None = None,
     jump_ratio: float = SweepOptions.jump_ratio,
     show_progress: bool = False,
+    view: Callable[[Any], list[Any]] | None = None,
 ) -> dict[str, Any]:
-    """Run ``goals`` into ``bag`` and analyse it; the dict ``--json`` prints.
+    """Run ``goals`` into ``bag`` and analyse it; the dict ``--json`` prints. ``view``: a Foxglove
+    view's ``nodes(context)`` for this process (``cli.view.rig_view``, ``--view``).
 
     Every input is checked before anything starts (a bad one raises, naming its option or field).
     """
@@ -264,7 +267,8 @@ def experiment_command(
     session = None
     try:
         session = run_experiments(
-            goals, bag, SessionOptions(graph=graph, attach=attach, timeout_s=timeout_s), on_feedback=feedback
+            goals, bag, SessionOptions(graph=graph, attach=attach, timeout_s=timeout_s, extra_nodes=view),
+            on_feedback=feedback,
         )
     finally:
         if feedback is not None:
@@ -337,6 +341,7 @@ def _protocol_help() -> str:
 
 
 def _handle(args: argparse.Namespace) -> int:
+    view = rig_view(args)
     law_settings, plant_overrides = split_settings(args.set)
     graph = GraphOptions(
         model=args.model,
@@ -357,6 +362,7 @@ def _handle(args: argparse.Namespace) -> int:
         plots_dir=args.plots,
         jump_ratio=args.jump_ratio,
         show_progress=progress_enabled(),
+        view=view,
     )
     emit(result, args.json, experiment_text)
     if not result["success"]:
@@ -411,6 +417,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--timeout", type=real("s", gt=0), default=None,
                    help="cancel the goal after this wall time, s")
+    rig_view_options(p)
     p.add_argument("--plots", type=output_directory, metavar="DIR", help="write the analysis figures here")
     p.add_argument("--no-analysis", action="store_true", help="skip the bag analysis")
     p.add_argument(

@@ -9,6 +9,7 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from typing import Any, TypedDict
 
 import numpy as np
@@ -22,12 +23,11 @@ from maglev_experiments.cli.common import (
     emit,
     load_plant,
     parse_settings,
-    port_number,
     progress_option,
     real,
     split_law_settings,
 )
-from maglev_experiments.live import DEFAULT_PORT as DEFAULT_VIEW_PORT
+from maglev_experiments.cli.view import rig_view, rig_view_options
 from maglev_experiments.progress import ProgressLine, progress_enabled
 from maglev_experiments.rig.graph import GraphOptions, run_graph
 
@@ -175,28 +175,17 @@ def up_separate(options: GraphOptions) -> dict[str, Any]:
     return result
 
 
-def up_inprocess(options: GraphOptions, show_progress: bool, view_port: int | None = None,
-                 view_max_rate_hz: float = 0.0) -> dict[str, Any]:
-    """The one-process graph; ``view_port``: with a Foxglove view of its own on that port (``maglev
-    view`` in the rig's process: per-sample topics taken from their publishers, not through DDS)."""
+def up_inprocess(options: GraphOptions, show_progress: bool,
+                 view: Callable[[Any], list[Any]] | None = None) -> dict[str, Any]:
+    """The one-process graph; ``view``: its Foxglove view's ``nodes(context)`` (``cli.view.rig_view``:
+    ``maglev view`` in the rig's process, per-sample topics taken from their publishers, not DDS)."""
     bar = ProgressLine(enabled=True) if show_progress else None
-    views: list[Any] = []
-
-    def with_view(context: Any) -> list[Any]:
-        from maglev_experiments.cli.view import announce
-        from maglev_experiments.nodes.view import ViewNode
-
-        views.append(ViewNode(port=view_port if view_port is not None else 0, context=context,
-                              max_rate_hz=view_max_rate_hz))
-        announce(views[0].bridge.host, views[0].bridge.port)
-        return views
 
     def on_progress(t_s: float, total_s: float) -> None:
         if bar is not None:
             bar.update(f"{options.mode} {options.rate_hz:g} Hz", t_s, total_s)
 
-    run = run_graph(options, on_progress=on_progress, extra_nodes=with_view if view_port is not None else None,
-                    wait_for_force=False)
+    run = run_graph(options, on_progress=on_progress, extra_nodes=view, wait_for_force=False)
     if "already holds this rig" in run.fault:
         raise RigBusyError(_busy_message(run.fault.split(": ", 1)[1].split(";")[0]))
     if bar is not None:
@@ -231,17 +220,15 @@ def _options(args: argparse.Namespace) -> GraphOptions:
 
 
 def _handle_up(args: argparse.Namespace) -> int:
-    if args.max_rate_hz and args.view is None:
-        raise CliError("--view-max-rate-hz thins the view: give --view too")
-    if args.view is not None and args.processes == "separate":
+    view = rig_view(args)
+    if view is not None and args.processes == "separate":
         raise CliError("--view serves from the rig's process: use --processes one, or 'maglev view' beside it")
     options = _options(args)
     refuse_if_a_plant_runs()
     if args.processes == "separate":
         result = up_separate(options)
     else:
-        result = up_inprocess(options, show_progress=progress_enabled(), view_port=args.view,
-                              view_max_rate_hz=args.max_rate_hz)
+        result = up_inprocess(options, show_progress=progress_enabled(), view=view)
     realtime = result.get("realtime")
     if realtime and not realtime.get("holds_rate", True):
         print(f"maglev up: this machine could not hold {realtime['rate_hz']:g} Hz in real time "
@@ -282,10 +269,5 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     add_graph_arguments(p, duration_default=5.0)
     p.add_argument("--processes", choices=("one", "separate"), default="one",
                    help="one process (EventsExecutor) or the installed plant/controller executables")
-    p.add_argument("--view", nargs="?", const=DEFAULT_VIEW_PORT, type=port_number, metavar="PORT",
-                   help=f"serve a Foxglove view from the rig's own process (default port {DEFAULT_VIEW_PORT}; "
-                   "cheaper for the graph than 'maglev view' beside it: see README)")
-    from maglev_experiments.cli.view import max_rate_option
-
-    max_rate_option(p, "--view-max-rate-hz")
+    rig_view_options(p)
     p.set_defaults(handler=_handle_up)

@@ -170,6 +170,37 @@ def max_rate_option(p: argparse.ArgumentParser, flag: str = "--max-rate-hz") -> 
                    "(default 0: every message; a plot needs a few hundred, and fewer cost the rig less)")
 
 
+def rig_view_options(p: argparse.ArgumentParser) -> None:
+    """``--view [PORT]`` and ``--view-max-rate-hz`` of a command that runs a rig in its own process
+    (``maglev up``, ``maglev experiment``); :func:`rig_view` makes the view they ask for."""
+    p.add_argument("--view", nargs="?", const=DEFAULT_PORT, type=port_number, metavar="PORT",
+                   help=f"serve a Foxglove view from this process, which runs the rig (default port {DEFAULT_PORT}; "
+                   "unlike 'maglev view' beside it, it costs a lock-step graph next to nothing: see README)")
+    max_rate_option(p, "--view-max-rate-hz")
+
+
+def rig_view(args: argparse.Namespace) -> Any:
+    """What :func:`rig_view_options` asked for: None, or ``nodes(context)``, which makes the view node
+    of a rig's process (its server in a process of its own) and says where it serves."""
+    if args.max_rate_hz and args.view is None:
+        raise CliError("--view-max-rate-hz thins the view: give --view too")
+    if args.view is None:
+        return None
+    port, max_rate_hz = int(args.view), float(args.max_rate_hz)
+
+    def nodes(context: Any) -> list[Any]:
+        from maglev_experiments.nodes.view import ViewNode
+
+        try:
+            view = ViewNode(port=port, context=context, max_rate_hz=max_rate_hz, server_process=True)
+        except RuntimeError as exc:  # the server could not bind
+            raise CliError(f"--view {port}: cannot serve on {DEFAULT_HOST}:{port}: {exc}") from None
+        announce(view.bridge.host, view.bridge.port)
+        return [view]
+
+    return nodes
+
+
 def _handle(args: argparse.Namespace) -> int:
     if args.bag is not None:
         if args.max_rate_hz:
@@ -190,7 +221,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "advertised with its ros2msg schema, every message forwarded as the CDR the graph carries, stamped in "
         "plant time (/clock), which is also the app's clock. A topic is read only while a client subscribes to "
         f"it. Open it in Foxglove (Open connection > Foxglove WebSocket > ws://localhost:{DEFAULT_PORT}) with the "
-        f"layout {LAYOUT_FILE}. With --bag the server plays a recorded bag instead (no ROS needed).")
+        f"layout {LAYOUT_FILE}. With --bag the server plays a recorded bag instead (no ROS needed). Watched at "
+        "full rate from here, a lock-step graph slows as it would for any DDS reader of those topics; "
+        "'maglev up --view' and 'maglev experiment --view' serve from the rig's own process, at next to no cost.")
     p.add_argument("--host", default=DEFAULT_HOST,
                    help=f"address to listen on (default {DEFAULT_HOST}: this machine only; 0.0.0.0: every interface)")
     p.add_argument("--port", type=port_number, default=DEFAULT_PORT,

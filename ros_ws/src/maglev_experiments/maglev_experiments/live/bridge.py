@@ -7,7 +7,10 @@ Messages are sent in batches: :meth:`FoxgloveBridge.forward` only queues (a dequ
 under a microsecond, in the publisher's call when the view shares the rig's process), and a thread
 of the bridge hands the queue to the server every :data:`FLUSH_PERIOD_S` (and sleeps while nobody
 watches). Sent one by one as they came, each message woke the server's writer thread: a lock-step
-graph watched from its own process ran at 0.67 of its unwatched rate (bench_view).
+graph watched from its own process ran at 0.67 of its unwatched rate (bench_view). Batched, the
+``Channel.log`` calls still hold the GIL for about 2 us a message, which held such a graph to
+0.84-0.90: a view in a rig's process serves from a process of its own (:mod:`.relay`), with this
+bridge there.
 
 Subscriptions follow the clients: :meth:`FoxgloveBridge.wanted` is the set of topics some client
 subscribes to now, and ``on_demand`` is called (from the server's thread) whenever it changes, so
@@ -28,7 +31,8 @@ import foxglove
 from foxglove import Channel, Context, Schema
 from foxglove.websocket import Capability, ChannelView, Client, ServerListener
 
-from maglev_experiments.live import DEFAULT_HOST, DEFAULT_PORT
+from maglev_experiments.bags.recorder import LEADING_STAMP
+from maglev_experiments.live import DEFAULT_HOST, DEFAULT_PORT, check_port, min_interval_ns
 
 __all__ = [
     "DEFAULT_HOST", "DEFAULT_PORT", "FLUSH_PERIOD_S", "MESSAGE_ENCODING", "SCHEMA_ENCODING", "TIME_INTERVAL_NS",
@@ -52,7 +56,7 @@ TIME_INTERVAL_NS = 10_000_000
 
 @dataclass(frozen=True)
 class AdvertisedTopic:
-    """A topic offered to clients: name, ``pkg/msg/Name`` type, the Foxglove channel's id."""
+    """A topic offered to clients: name, ``pkg/msg/Name`` type, its channel's id (unique per bridge)."""
 
     topic: str
     msgtype: str
@@ -86,13 +90,20 @@ class FoxgloveBridge:
         hand the work to your own, e.g. by triggering a guard condition).
     playback_time_range : (int, int), optional
         ``(start_ns, end_ns)`` of a recording being played (the app then shows a playback bar).
+    max_rate_hz : float
+        Forward at most this many messages a second of log time per topic (the first of each
+        interval); 0: every message (the default: nothing is thinned unless asked).
+    flush_period_s : float or None
+        How often a thread of the bridge sends what is queued, s; None: no thread, the owner calls
+        :meth:`flush` (:mod:`.relay`'s server process, which gets its messages in batches).
     """
 
     def __init__(self, *, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, name: str = "maglev",
                  on_demand: Callable[[], None] | None = None,
-                 playback_time_range: tuple[int, int] | None = None) -> None:
-        if not 0 <= int(port) <= 65535:
-            raise ValueError(f"port: must be 0..65535, not {port!r}")
+                 playback_time_range: tuple[int, int] | None = None, max_rate_hz: float = 0.0,
+                 flush_period_s: float | None = FLUSH_PERIOD_S) -> None:
+        check_port(port)
+        self._min_interval_ns = min_interval_ns(max_rate_hz)
         self.host = host
         self._context = Context()  # this bridge's channels and server only (not the SDK's global context)
         self._channels: dict[str, Channel] = {}
@@ -110,8 +121,11 @@ class FoxgloveBridge:
             name=name, host=host, port=int(port), capabilities=[Capability.Time],
             supported_encodings=[MESSAGE_ENCODING], server_listener=_Listener(self), context=self._context,
             playback_time_range=playback_time_range, message_backlog_size=CLIENT_BACKLOG)
-        self._flusher = threading.Thread(target=self._flush_until_closed, name="foxglove-flush", daemon=True)
-        self._flusher.start()
+        self._flusher: threading.Thread | None = None
+        if flush_period_s is not None:
+            self._flusher = threading.Thread(target=self._flush_until_closed, args=(float(flush_period_s),),
+                                             name="foxglove-flush", daemon=True)
+            self._flusher.start()
 
     @property
     def port(self) -> int:
@@ -154,14 +168,33 @@ class FoxgloveBridge:
         if known is not None:
             return known
         log = self._channels[topic].base.log  # (the SDK channel's own sender: Channel.log type-checks first)
-        watched, append = self._watched.is_set, self._queue.append
+        watched, append, interval = self._watched.is_set, self._queue.append, self._min_interval_ns
+        if not interval:
+            def send(data: bytes, log_time_ns: int) -> None:
+                if watched():
+                    append((log, data, log_time_ns))
+        else:
+            due = [0]
 
-        def send(data: bytes, log_time_ns: int) -> None:
-            if watched():
-                append((log, data, log_time_ns))
+            def send(data: bytes, log_time_ns: int) -> None:  # the first message of each interval
+                if log_time_ns >= due[0] or log_time_ns < due[0] - interval:  # (time went back: a new run)
+                    due[0] = log_time_ns + interval
+                    if watched():
+                        append((log, data, log_time_ns))
 
         self._senders[topic] = send
         return send
+
+    def stamped_sender(self, topic: str) -> Callable[[bytes], None]:
+        """:meth:`sender` for a topic whose messages start with their plant stamp (``header.stamp``,
+        ``/clock``'s ``clock``): a function of ``data`` alone, logged at that stamp."""
+        send, unpack = self.sender(topic), LEADING_STAMP.unpack_from
+
+        def send_stamped(data: bytes) -> None:
+            sec, nanosec = unpack(data, 4)
+            send(data, sec * 1_000_000_000 + nanosec)
+
+        return send_stamped
 
     def flush(self) -> int:
         """Send what is queued now (messages, and the times between them); how many messages that was."""
@@ -173,11 +206,11 @@ class FoxgloveBridge:
         self.forwarded += sent
         return sent
 
-    def _flush_until_closed(self) -> None:
+    def _flush_until_closed(self, period_s: float) -> None:
         # Asleep while nobody watches (a thread that wakes takes the GIL from a rig in this process)
         while not self._closing.is_set():
             self._watched.wait()
-            if not self._closing.wait(FLUSH_PERIOD_S):
+            if not self._closing.wait(period_s):
                 self.flush()
 
     def set_time(self, time_ns: int, *, wall_ns: int | None = None, force: bool = False) -> bool:
@@ -202,7 +235,8 @@ class FoxgloveBridge:
             return
         self._closing.set()
         self._watched.set()  # (wakes a flusher asleep on it)
-        self._flusher.join()
+        if self._flusher is not None:
+            self._flusher.join()
         self.flush()
         for channel in self._channels.values():
             channel.close()

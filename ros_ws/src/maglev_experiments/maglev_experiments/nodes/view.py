@@ -15,14 +15,17 @@ or resend; a view that falls behind loses messages, the rig never waits for it.
 
 In the rig's own process (``maglev up --view``) a per-sample topic published there is taken from
 its publisher (:mod:`maglev_plant.local_delivery`, as a composed recorder does) instead of through
-DDS: the same bytes, inside the publishing call, for a fraction of a DDS delivery's cost.
+DDS: the same bytes, inside the publishing call, for a fraction of a DDS delivery's cost. There the
+server runs in a process of its own (``server_process``, :mod:`maglev_experiments.live.relay`): the
+listener of such a topic is then a list's ``append``, and the per-message work of the server
+takes its own process's GIL, not the rig's.
 """
 
 from __future__ import annotations
 
-import math
 import threading
 import time
+from collections.abc import Callable
 from typing import Any
 
 from rclpy.context import Context
@@ -30,10 +33,11 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from maglev_experiments.bags.errors import UnknownTypeError
-from maglev_experiments.bags.recorder import LEADING_STAMP, leading_stamp_ns
+from maglev_experiments.bags.recorder import leading_stamp_ns
 from maglev_experiments.bags.typestore import maglev_typestore, message_definition
-from maglev_experiments.live import DEFAULT_HOST, DEFAULT_PORT
+from maglev_experiments.live import DEFAULT_HOST, DEFAULT_PORT, min_interval_ns
 from maglev_experiments.live.bridge import FoxgloveBridge
+from maglev_experiments.live.relay import RelayedBridge
 from maglev_experiments.nodes.recorder import PLANT_STAMPED_TYPES, is_hidden, message_class
 from maglev_plant.local_delivery import local_delivery
 from maglev_plant.steady_timer import steady_timer
@@ -61,18 +65,17 @@ class ViewNode(Node):
 
     def __init__(self, *, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, context: Context | None = None,
                  node_name: str = "maglev_view", discovery_period_s: float = DISCOVERY_PERIOD_S,
-                 max_rate_hz: float = 0.0) -> None:
+                 max_rate_hz: float = 0.0, server_process: bool = False) -> None:
         """``max_rate_hz``: forward at most this many messages a second of plant time per topic (the
-        first of each interval); 0: every message (the default: nothing is thinned unless asked)."""
-        if not (math.isfinite(max_rate_hz) and max_rate_hz >= 0):
-            raise ValueError(f"max_rate_hz: must be a finite rate >= 0 Hz (0: every message), not {max_rate_hz!r}")
+        first of each interval); 0: every message (the default: nothing is thinned unless asked).
+        ``server_process``: serve from a process of its own (:mod:`maglev_experiments.live.relay`):
+        what a view in the rig's process does, so that the server's work takes no GIL from the rig."""
+        min_interval_ns(max_rate_hz)
         super().__init__(node_name, context=context)
-        self._min_interval_ns = round(1e9 / max_rate_hz) if max_rate_hz > 0 else 0
         self._store = maglev_typestore()
         self._subscriptions_by_topic: dict[str, Any] = {}  # topic -> DDS subscription or local listener
-        self._forward_clock = False
+        self._send_clock: Callable[[bytes], None] | None = None
         self._clock_ns: int | None = None
-        self._clock_next_ns = 0
         #: DDS-read per-sample topics: (subscription, [messages heard], count at the last check)
         self._dds_heard: dict[str, tuple[Any, list[int], int]] = {}
         self._next_health_check = 0.0
@@ -81,7 +84,8 @@ class ViewNode(Node):
         #: Topics found but not offered, with the reason (a type without a definition here).
         self.skipped: dict[str, str] = {}
         self._demand_changed = threading.Event()
-        self.bridge = FoxgloveBridge(host=host, port=port, on_demand=self._demand_changed.set)
+        bridge_type = RelayedBridge if server_process else FoxgloveBridge
+        self.bridge = bridge_type(host=host, port=port, on_demand=self._demand_changed.set, max_rate_hz=max_rate_hz)
         self._discovery = steady_timer(self, discovery_period_s, self._on_discovery_timer)
         self._demand = steady_timer(self, DEMAND_PERIOD_S, self._on_demand_timer)
         self.discover()
@@ -142,7 +146,7 @@ class ViewNode(Node):
 
     def _follow_demand(self) -> None:
         wanted = self.bridge.wanted()
-        self._forward_clock = CLOCK_TOPIC in wanted
+        self._send_clock = self.bridge.stamped_sender(CLOCK_TOPIC) if CLOCK_TOPIC in wanted else None
         reading = (wanted | {CLOCK_TOPIC}) if wanted else set()
         for topic in sorted(reading - self._subscriptions_by_topic.keys()):
             callback = self._on_clock if topic == CLOCK_TOPIC else self._forwarder(topic)
@@ -180,47 +184,21 @@ class ViewNode(Node):
     def _forwarder(self, topic: str) -> Any:
         """The callback of one topic: a plant stamp (per-sample data, events) is its exact log time,
         /clock or not; anything else logs at :meth:`now_ns`. Lean: in a rig's process it runs inside
-        the publishing call of every sample."""
-        send, interval, now_ns = self.bridge.sender(topic), self._min_interval_ns, self.now_ns
-        stamped = self.bridge.advertised[topic].msgtype in PLANT_STAMPED_TYPES
-        unpack = LEADING_STAMP.unpack_from  # (leading_stamp_ns without a call: this runs every sample)
-        if not interval:
-            if stamped:
-                def every_stamped(data: bytes) -> None:
-                    sec, nanosec = unpack(data, 4)
-                    send(data, sec * 1_000_000_000 + nanosec)
+        the publishing call of every sample (a relayed bridge's stamped sender is a list's append)."""
+        if self.bridge.advertised[topic].msgtype in PLANT_STAMPED_TYPES:
+            return self.bridge.stamped_sender(topic)
+        send, now_ns = self.bridge.sender(topic), self.now_ns
 
-                return every_stamped
+        def unstamped(data: bytes) -> None:
+            send(data, now_ns())
 
-            def every(data: bytes) -> None:
-                send(data, now_ns())
-
-            return every
-        due = [0]
-
-        def thinned(data: bytes) -> None:
-            if stamped:
-                sec, nanosec = unpack(data, 4)
-                t = sec * 1_000_000_000 + nanosec
-            else:
-                t = now_ns()
-            if t >= due[0] or t < due[0] - interval:  # (a plant time that went back: a new run)
-                due[0] = t + interval
-                send(data, t)
-
-        return thinned
+        return unstamped
 
     def _on_clock(self, data: bytes) -> None:
         self._clock_ns = t = leading_stamp_ns(data)
         self.bridge.set_time(t)
-        if self._forward_clock and (not self._min_interval_ns or self._clock_due(t)):
-            self.bridge.forward(CLOCK_TOPIC, data, t)
-
-    def _clock_due(self, t: int) -> bool:
-        if t >= self._clock_next_ns or t < self._clock_next_ns - self._min_interval_ns:
-            self._clock_next_ns = t + self._min_interval_ns
-            return True
-        return False
+        if self._send_clock is not None:
+            self._send_clock(data)
 
     def on_exit(self) -> None:
         """Stop reading and stop the server (idempotent): what ``ros_spin.close_graph`` calls on every

@@ -54,7 +54,8 @@ QUIET_S = 0.15  # the recorder is drained when nothing arrived for this long (th
 class SessionOptions:
     """How to run: the rig to bring up (``graph``; ignored when attaching), attach policy, limits (s).
 
-    ``quiet``: the nodes of this process log warnings and errors only.
+    ``quiet``: the nodes of this process log warnings and errors only. ``extra_nodes(context)``: more
+    nodes of this process, made once the rig is (a Foxglove view: ``maglev experiment --view``).
     """
 
     graph: GraphOptions = field(default_factory=GraphOptions)
@@ -65,6 +66,7 @@ class SessionOptions:
     domain_id: int | None = None
     plant_node: str = "maglev_plant"
     quiet: bool = True
+    extra_nodes: Callable[[Context], Sequence[rclpy.node.Node]] | None = None
 
     def __post_init__(self) -> None:
         if self.attach not in ("auto", "never", "always"):
@@ -269,7 +271,8 @@ def _run_session(goals: Sequence[Goal], bag_dir: Path | str, opts: SessionOption
                 Parameter("plant_node", value=opts.plant_node),
             ],
         )
-        for node in (recorder, *rig, experiment):
+        extra = list(opts.extra_nodes(context)) if opts.extra_nodes is not None else []
+        for node in (recorder, *rig, experiment, *extra):
             nodes.append(node)
             executor.add_node(node)
         action: ActionClient[Any, Any, Any] = ActionClient(client_node, RunExperiment, "run_experiment")
