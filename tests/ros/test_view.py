@@ -25,10 +25,10 @@ from maglev_experiments.live.client import FoxgloveClient
 
 
 @contextlib.contextmanager
-def running_view(*args: str) -> Iterator[tuple[subprocess.Popen, int]]:
-    """``maglev view --port 0 ARGS --json``: the process and the port it announced; killed (by pid)
-    at the end if the test left it running."""
-    proc = subprocess.Popen(python_module("maglev_experiments.cli.main", "view", "--port", "0", *args, "--json"),
+def serving(*argv: str) -> Iterator[tuple[subprocess.Popen, int]]:
+    """``maglev ARGV``, a command that serves a view: the process and the port it announced; killed
+    (by pid) at the end if the test left it running."""
+    proc = subprocess.Popen(python_module("maglev_experiments.cli.main", *argv),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         yield proc, announced_port(proc)
@@ -36,6 +36,11 @@ def running_view(*args: str) -> Iterator[tuple[subprocess.Popen, int]]:
         if proc.poll() is None:
             proc.kill()
         proc.wait()
+
+
+def running_view(*args: str) -> contextlib.AbstractContextManager[tuple[subprocess.Popen, int]]:
+    """``maglev view --port 0 ARGS --json`` (:func:`serving`)."""
+    return serving("view", "--port", "0", *args, "--json")
 
 
 def announced_port(proc: subprocess.Popen) -> int:
@@ -145,11 +150,8 @@ def test_view_serves_a_bag_at_its_recorded_speed_with_the_recorded_bytes(tmp_pat
 def test_up_with_a_view_serves_the_graph_from_its_own_process(max_rate_hz: float) -> None:
     """``maglev up --view``: the per-sample topics come from their publishers in the rig's process;
     ``--view-max-rate-hz`` thins them to one message per interval of plant time, only when asked."""
-    up = subprocess.Popen(python_module("maglev_experiments.cli.main", "up", "--view", "0", "--duration", "600",
-                                        "--view-max-rate-hz", str(max_rate_hz), "--json"),
-                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        port = announced_port(up)
+    with serving("up", "--view", "0", "--duration", "600", "--view-max-rate-hz", str(max_rate_hz),
+                 "--json") as (up, port):
         servers = relay_servers_of(up.pid)
         assert len(servers) == 1  # the view's server: a process of its own, so it takes no GIL from the rig
         with FoxgloveClient.open(port) as client:
@@ -158,10 +160,6 @@ def test_up_with_a_view_serves_the_graph_from_its_own_process(max_rate_hz: float
             assert client.wait_for(lambda c: len(c.of("/gap")) >= 200, START_TIMEOUT_S)
         report = finish(up)
         assert_ended(servers)
-    finally:
-        if up.poll() is None:
-            up.kill()
-        up.wait()
     store = maglev_typestore()
     samples = [(t, store.deserialize_cdr(data, GAP_MEASUREMENT)) for t, data in client.of("/gap")]
     index = np.array([m.sample_index for _, m in samples])
@@ -176,13 +174,9 @@ def test_an_experiment_with_a_view_is_watched_live_from_its_own_process(tmp_path
     """``maglev experiment --view``: the recorded run is served as it happens, from the process that
     runs it; a stop ends the experiment, its bag and the view's server."""
     bag = tmp_path / "bag"
-    exp = subprocess.Popen(python_module("maglev_experiments.cli.main", "experiment", "harmonic", "--param",
-                                         "freq_hz=12", "--param", "amplitude_n=0.05", "--param", "duration_s=600",
-                                         "--bag", str(bag), "--attach", "never", "--view", "0", "--no-analysis",
-                                         "--json"),
-                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        port = announced_port(exp)
+    with serving("experiment", "harmonic", "--param", "freq_hz=12", "--param", "amplitude_n=0.05", "--param",
+                 "duration_s=600", "--bag", str(bag), "--attach", "never", "--view", "0", "--no-analysis",
+                 "--json") as (exp, port):
         servers = relay_servers_of(exp.pid)
         assert len(servers) == 1
         with FoxgloveClient.open(port) as client:
@@ -192,10 +186,6 @@ def test_an_experiment_with_a_view_is_watched_live_from_its_own_process(tmp_path
             assert client.wait_for(lambda c: len(c.of("/gap")) >= 200 and c.of("/force"), START_TIMEOUT_S)
         stop_and_time(exp, signal.SIGTERM)
         assert_ended(servers)
-    finally:
-        if exp.poll() is None:
-            exp.kill()
-        exp.wait()
     store = maglev_typestore()
     index = np.array([store.deserialize_cdr(d, GAP_MEASUREMENT).sample_index for _, d in client.of("/gap")])
     assert np.all(np.diff(index) == 1)  # every sample from the moment it subscribed, in order

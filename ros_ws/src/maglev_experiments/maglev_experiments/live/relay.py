@@ -81,6 +81,7 @@ class RelayedBridge:
         self._period_s = FLUSH_PERIOD_S if flush_period_s is None else float(flush_period_s)
         self._on_demand = on_demand
         self._advertised: dict[str, Any] = {}
+        self._senders: dict[str, Callable[[bytes, int], None]] = {}  # (forward is called per message)
         self._stamped: list[list[bytes]] = []  # by channel index: what stamped_sender appended
         self._timed: deque[tuple[int, bytes, int]] = deque(maxlen=BATCH_LIMIT)
         self._time_ns: int | None = None
@@ -162,12 +163,16 @@ class RelayedBridge:
 
     def sender(self, topic: str) -> Callable[[bytes, int], None]:
         """A function of ``(data, log_time_ns)`` for ``topic`` (messages that carry no plant stamp)."""
+        known = self._senders.get(topic)
+        if known is not None:
+            return known
         index, append, watched = self._advertised[topic].channel_id, self._timed.append, self._watched.is_set
 
         def send(data: bytes, log_time_ns: int) -> None:
             if watched():
                 append((index, data, log_time_ns))
 
+        self._senders[topic] = send
         return send
 
     def forward(self, topic: str, data: bytes, log_time_ns: int) -> None:
