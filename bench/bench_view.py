@@ -1,24 +1,34 @@
-"""What watching costs the graph: the lock-step graph's samples/s with a Foxglove view, against the
-same graph unwatched, five ways: ``maglev view`` beside it with no client (idle); ``maglev view``
-beside it with a client subscribed to what the shipped layout shows; a bare rclpy subscriber of
-those topics beside it (no Foxglove: what any DDS reader costs); the view in the graph's own
-process (``maglev up --view``) with that client, every message and thinned to 200 a second a topic.
-And a control with no view at all: the same Foxglove traffic (a relayed server fed at the watched
-graph's rate by a process of its own, and that client) beside the unwatched graph, which says what
-that work on the other CPU costs the graph's CPU by itself on this machine.
+"""What watching costs the graph: the lock-step graph's samples/s while a Foxglove client watches
+it, against the same graph while nobody does.
 
-The graph (plant + controller in this process, 1 kHz, plant_state published) runs each way
-``--runs`` times, each watched run next to an unwatched one (for the client on ``maglev view``:
-with that view idle beside it), which of the two first alternating, the ways taking turns; each
-figure is the median of the pairs' ratios, watched over unwatched (runs of the same graph differ by
-up to 15 % here, drifting over minutes: a pair sees the same machine). The separate view, the
-subscriber and the client are processes of their own, as a user runs them (the client stands for
-the Foxglove app), started per run and pinned to the CPUs the graph is not on (``--no-pin``:
-anywhere); the client counts what it received (the note). In-process, the view node is in the
-graph's process and its server in a process of its own (as ``maglev up --view`` runs it), started
-beside the graph; the client connects while the graph starts: the first tenth of a second or so
-of that run goes unwatched.
-Usage: python bench/bench_view.py [--seconds S] [--runs N] [--no-pin]
+**Watched and unwatched blocks of one run** (the figures that answer "how much"): a client process
+(standing for the Foxglove app) subscribes to what the shipped layout shows, unsubscribes
+``--block`` s later, subscribes again, and so on for a run of ``--toggled-seconds`` of wall time;
+the graph's plant time is sampled every 20 ms. Each watched block's rate (after ``SETTLE_S``: the
+view follows a subscription within about a batch) is divided by the mean of its two unwatched
+neighbours'; the figure is the median of those ratios, with a 95 % bootstrap interval. Why blocks
+and not runs: this machine's speed jumps by up to 2x for seconds at a time (0.1 s windows of one
+unwatched run went 4,000-9,000 samples/s); runs of 30 s, even in pairs, moved a figure by +-8 %
+from one bench to the next, while neighbouring blocks share the machine's state. Ways:
+
+- ``maglev up --view``: the view node in the graph's process, its server in a process of its own;
+  every message, and thinned to ``THINNED_HZ`` a topic;
+- ``maglev view`` beside the graph (its DDS readers come and go with the client);
+- no view: the same Foxglove traffic beside the graph (a relayed server fed at the graph's rate by
+  a process of its own, the client on it): what that work on the other CPU costs the graph's CPU;
+- no view, no client: the blocks' schedule laid on an unwatched run, the method's null (= 1 within
+  its interval, or the method is biased).
+
+**Pairs of runs** (``--runs``, what cannot come and go within a run): an unwatched run next to one
+with an idle view (in the graph's process; ``maglev view`` beside), or a bare rclpy subscriber of
+the layout's topics beside (no Foxglove: what any DDS reader costs); which of the two goes first
+alternates; a run's rate is that of its second half (its start is its nodes' discovery); each
+figure is the median of its pairs' ratios.
+
+The graph (plant + controller in this process, 1 kHz, plant_state published) is pinned to the first
+CPU, and what watches it (a view, its server's process, the client, a subscriber) to the others, as
+the app on a workstation beside the rig (``--no-pin``: anywhere).
+Usage: python bench/bench_view.py [--toggled-seconds S] [--block S] [--seconds S] [--runs N] [--no-pin]
 """
 
 from __future__ import annotations
@@ -31,8 +41,14 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
+import time
+from collections.abc import Callable, Sequence
+from itertools import pairwise
 from statistics import median
 from typing import Any
+
+import numpy as np
 
 from maglev_experiments.rig.graph import GraphOptions, run_graph
 
@@ -41,23 +57,41 @@ from figures import Figure, print_table
 RATE_HZ = 1000.0
 #: The thinned view's rate per topic, Hz: more than a plot on a screen shows.
 THINNED_HZ = 200.0
+#: What a watched or unwatched block's rate leaves out at its start, s: the view follows a client's
+#: (un)subscription within its 50 ms demand timer, and a batch (40 ms) in flight still arrives.
+SETTLE_S = 0.15
+#: How often the graph's plant time is sampled during a toggled run, s.
+SAMPLE_PERIOD_S = 0.02
 DOMAIN_ID = int(os.environ.get("MAGLEV_BENCH_DOMAIN_ID", "59"))
 #: What the shipped layout plots (maglev_experiments/live/layout.py) and the clock.
 WATCHED = ("/gap", "/coil_current", "/coil_command", "/plant_state", "/clock")
-CLIENT = """
-import json, signal, sys
+#: Serialized sizes of the watched topics' messages (ball, one sensor), bytes, in WATCHED's order.
+WATCHED_BYTES = (49, 44, 44, 132, 12)
+
+#: The app, watching on and off: subscribes to ``argv[3:]`` for ``argv[2]`` s, unsubscribes for as
+#: long, and so on; at SIGTERM prints each switch's monotonic time and the messages of each block.
+TOGGLING_CLIENT = """
+import json, signal, sys, time
 from maglev_experiments.live.client import FoxgloveClient
 stop = []
 signal.signal(signal.SIGTERM, lambda *a: stop.append(1))
+block_s, topics = float(sys.argv[2]), sys.argv[3:]
+switches, received = [], []
 with FoxgloveClient.open(int(sys.argv[1]), retry_s=60) as c:  # (in-process, the server comes up with the graph)
-    topics = sys.argv[2:]
     if not c.wait_for(lambda c: set(topics) <= c.channels.keys(), 60):
         sys.exit(f"not advertised: {sorted(set(topics) - c.channels.keys())}")
-    c.subscribe(*topics)
-    print("subscribed", flush=True)
+    print("ready", flush=True)
     while not stop and not c.closed:  # (in-process, the server ends with the graph)
-        c.pump(0.05)
-print(json.dumps({t: len(c.of(t)) for t in topics}), flush=True)
+        watching = not c.subscribed
+        c.subscribe(*topics) if watching else c.unsubscribe()
+        switches.append((time.monotonic(), watching))
+        end, n = time.monotonic() + block_s, 0
+        while time.monotonic() < end and not stop and not c.closed:
+            c.pump(0.02)
+            n += len(c.received)
+            c.received.clear()  # (counted, not kept: a run is millions of messages)
+        received.append(n)
+print(json.dumps({"switches": switches, "received": received}), flush=True)
 """
 
 #: A bare rclpy subscriber of the same topics in a process of its own, no Foxglove: what any DDS
@@ -93,8 +127,8 @@ context.try_shutdown()
 """
 
 #: The Foxglove traffic of a watched graph without the graph: a relayed server (live/relay.py, as
-#: ``maglev up --view`` has) fed ``sys.argv[2]`` messages a second per topic of the watched topics'
-#: sizes, for the client; it runs beside an unwatched graph: what that traffic on the other CPUs
+#: ``maglev up --view`` has) fed ``argv[2]`` messages a second per topic of the watched topics'
+#: sizes, for the client; beside an unwatched graph it says what that traffic on the other CPUs
 #: costs the graph's CPU by itself (this machine's CPUs share more than their memory).
 TRAFFIC = """
 import signal, sys, time
@@ -120,32 +154,6 @@ with RelayedBridge(port=port) as bridge:
         sent = due
         time.sleep(0.002)
 """
-#: Serialized sizes of the watched topics' messages (ball, one sensor), bytes, in WATCHED's order.
-WATCHED_BYTES = (49, 44, 44, 132, 12)
-
-
-def graph_steps_per_s(seconds: float, view_port: int | None = None, max_rate_hz: float = 0.0) -> float:
-    """One lock-step run; ``view_port``: with a view node in the graph's process on that port
-    (forwarding at most ``max_rate_hz`` messages a topic, 0: all)."""
-    def view(context: Any) -> list[Any]:
-        from maglev_experiments.nodes.view import ViewNode
-
-        beside, graph = PINS["beside"], PINS["graph"]
-        if beside is not None and graph is not None:  # the server's threads, made now, run beside the graph
-            os.sched_setaffinity(0, beside)
-        try:
-            return [ViewNode(port=view_port if view_port is not None else 0, context=context,
-                             max_rate_hz=max_rate_hz, server_process=True)]
-        finally:
-            if graph is not None:
-                os.sched_setaffinity(0, graph)
-
-    run = run_graph(GraphOptions(duration_s=seconds, rate_hz=RATE_HZ, record_gaps=False, publish_state=True),
-                    domain_id=DOMAIN_ID, extra_nodes=view if view_port is not None else None, wait_for_force=False)
-    if run.faulted:
-        raise RuntimeError(f"bench_view: the graph faulted: {run.fault}")
-    return run.steps_per_s
-
 
 #: CPUs of the graph (this process) and of the processes beside it (view, client), when pinned.
 PINS: dict[str, set[int] | None] = {"graph": None, "beside": None}
@@ -158,6 +166,61 @@ def pin_cpus(enabled: bool) -> None:
     if enabled and len(cpus) >= 2:
         PINS.update(graph={cpus[0]}, beside=set(cpus[1:]))
         os.sched_setaffinity(0, PINS["graph"])
+
+
+def view_in_graph(port: int, max_rate_hz: float = 0.0) -> Callable[[Any], list[Any]]:
+    """``extra_nodes`` of a graph with a view node of its own on ``port`` (as ``maglev up --view``)."""
+    def view(context: Any) -> list[Any]:
+        from maglev_experiments.nodes.view import ViewNode
+
+        beside, graph = PINS["beside"], PINS["graph"]
+        if beside is not None and graph is not None:  # its server's process, started now, runs beside the graph
+            os.sched_setaffinity(0, beside)
+        try:
+            return [ViewNode(port=port, context=context, max_rate_hz=max_rate_hz, server_process=True)]
+        finally:
+            if graph is not None:
+                os.sched_setaffinity(0, graph)
+    return view
+
+
+def graph_run(seconds: float, extra_nodes: Callable[[Any], list[Any]] | None = None,
+              marks: list[tuple[float, float]] | None = None) -> float:
+    """One lock-step run of ``seconds`` of plant time; its samples/s. ``marks``: filled with
+    ``(monotonic s, plant s)`` every :data:`SAMPLE_PERIOD_S` while it runs."""
+    plant_s = [0.0]
+    done = threading.Event()
+
+    def sample() -> None:
+        while not done.wait(SAMPLE_PERIOD_S):
+            marks.append((time.monotonic(), plant_s[0]))  # type: ignore[union-attr]
+
+    def progress(t_s: float, _: float) -> None:
+        plant_s[0] = t_s
+
+    sampler = threading.Thread(target=sample, daemon=True)
+    if marks is not None:
+        sampler.start()
+    try:
+        run = run_graph(GraphOptions(duration_s=seconds, rate_hz=RATE_HZ, record_gaps=False, publish_state=True),
+                        domain_id=DOMAIN_ID, extra_nodes=extra_nodes, wait_for_force=False,
+                        on_progress=progress if marks is not None else None)
+    finally:
+        done.set()
+        if marks is not None:
+            sampler.join()
+    if run.faulted:
+        raise RuntimeError(f"bench_view: the graph faulted: {run.fault}")
+    return run.steps_per_s
+
+
+def steady_run(plant_s: float, extra_nodes: Callable[[Any], list[Any]] | None = None) -> float:
+    """Samples/s of a run of ``plant_s`` once it is going: over its second half (its first second
+    or so of wall time is its nodes' start and discovery, which a short run's mean rate is mostly of)."""
+    marks: list[tuple[float, float]] = []
+    graph_run(plant_s, extra_nodes, marks)
+    t, plant = np.asarray(marks[len(marks) // 2:], dtype=float).T
+    return float((plant[-1] - plant[0]) / (t[-1] - t[0]) * RATE_HZ)
 
 
 def start(argv: list[str]) -> subprocess.Popen:
@@ -185,7 +248,7 @@ def free_port() -> int:
 
 
 def watching(argv: list[str], ready: str) -> subprocess.Popen:
-    """A process beside the graph (a view, a client, a subscriber), once it printed ``ready``."""
+    """A process beside the graph (a view, a subscriber, a feed), once it printed ``ready``."""
     proc = start(argv)
     assert proc.stdout is not None and proc.stderr is not None
     stream = proc.stderr if ready == "serving" else proc.stdout
@@ -196,31 +259,93 @@ def watching(argv: list[str], ready: str) -> subprocess.Popen:
     return proc
 
 
-def counts_of(out: str) -> dict[str, int]:
-    """What a client or subscriber printed last: messages received by topic."""
+def last_json(out: str) -> dict[str, Any]:
+    """What a client or subscriber printed last (a JSON object), {} if nothing."""
     lines = out.strip().splitlines()
     return json.loads(lines[-1]) if lines and lines[-1].startswith("{") else {}
 
 
+# -- watched and unwatched blocks of one run --------------------------------------------------------
+
+
+def block_ratios(marks: Sequence[tuple[float, float]], switches: Sequence[tuple[float, bool]],
+                 settle_s: float = SETTLE_S) -> list[float]:
+    """Each watched block's rate over the mean of its two unwatched neighbours'. ``marks``:
+    ``(monotonic s, plant s)`` of a run; ``switches``: ``(monotonic s, watched from then on)``; a
+    block runs from ``settle_s`` after its switch to the next switch, and counts if the run covers it."""
+    t, plant = np.asarray(marks, dtype=float).T
+    rates: list[tuple[bool, float]] = []
+    for (begin, watched), (end, _) in pairwise(switches):
+        begin += settle_s
+        if t[0] <= begin < end <= t[-1]:
+            p0, p1 = np.interp([begin, end], t, plant)
+            rates.append((watched, (p1 - p0) / (end - begin)))
+        else:
+            rates.append((watched, float("nan")))  # (outside the run: no neighbour of a watched block)
+    ratios = []
+    for (before_watched, before), (watched, rate), (after_watched, after) in zip(
+            rates, rates[1:], rates[2:], strict=False):
+        if watched and not before_watched and not after_watched and np.isfinite([before, rate, after]).all():
+            ratios.append(rate / ((before + after) / 2))
+    return ratios
+
+
+def median_interval(ratios: Sequence[float], draws: int = 4000, seed: int = 1) -> tuple[float, float, float]:
+    """``(median, low, high)``: the median of ``ratios`` and its 95 % percentile-bootstrap interval."""
+    values = np.asarray(ratios, dtype=float)
+    resampled = values[np.random.default_rng(seed).integers(0, len(values), (draws, len(values)))]
+    low, high = np.percentile(np.median(resampled, axis=1), [2.5, 97.5])
+    return float(np.median(values)), float(low), float(high)
+
+
+def toggled(wall_s: float, block_s: float, samples_per_s: float, *, view_port: int | None = None,
+            max_rate_hz: float = 0.0, client_port: int | None = None) -> tuple[float, list[float], dict[str, int]]:
+    """A run of about ``wall_s`` (at ``samples_per_s``) with a client watching on and off on
+    ``client_port`` (None: no client; the schedule is laid on the run); ``view_port``: with a view
+    node in the graph on it. Returns the run's samples/s, the blocks' ratios, and what the client got."""
+    client = start(["-c", TOGGLING_CLIENT, str(client_port), str(block_s), *WATCHED]) if client_port else None
+    marks: list[tuple[float, float]] = []
+    try:
+        if client is not None and view_port is None:  # (a server beside: watching starts before the run)
+            assert client.stdout is not None
+            if "ready" not in client.stdout.readline():
+                raise RuntimeError(f"bench_view: the client did not start: {stop(client)}")
+        rate = graph_run(wall_s * samples_per_s / RATE_HZ,
+                         view_in_graph(view_port, max_rate_hz) if view_port is not None else None, marks)
+    finally:
+        out = last_json(stop(client)) if client is not None else {}
+    if client is None:
+        switches = [(marks[0][0] + k * block_s, k % 2 == 1) for k in range(int(wall_s / block_s) + 2)]
+        received = {}
+    else:
+        switches = [(t, bool(w)) for t, w in out["switches"]]
+        counts = out["received"]
+        received = {"watched": sum(n for n, (_, w) in zip(counts, switches, strict=False) if w),
+                    "unwatched": sum(n for n, (_, w) in zip(counts, switches, strict=False) if not w)}
+    return rate, block_ratios([(t, p * RATE_HZ) for t, p in marks], switches), received
+
+
+# -- pairs of runs ----------------------------------------------------------------------------------
+
+
 class Way:
-    """One way of watching, run in pairs: the graph unwatched (``baseline``), then watched (``rates``),
-    so that the machine's drift (runs of the same graph differ by up to 15 % here over minutes)
-    falls on both alike; ``received``: what the watcher got, summed over the runs."""
+    """One way of watching, run in pairs: the graph unwatched (``baseline``) and watched (``rates``),
+    so that the machine's drift over minutes falls on both alike."""
 
     def __init__(self) -> None:
         self.baseline: list[float] = []
         self.rates: list[float] = []
         self.received: dict[str, int] = {}
 
-    def pair(self, seconds: float, watched_run: Any) -> None:
+    def pair(self, seconds: float, watched_run: Callable[[], tuple[float, dict[str, int]]]) -> None:
         """One pair; every other pair the watched run goes first (which of two runs goes first
         biases their ratio by a few per cent here, either way: alternating cancels it)."""
         watched_first = len(self.rates) % 2 == 1
         if not watched_first:
-            self.baseline.append(graph_steps_per_s(seconds))
+            self.baseline.append(steady_run(seconds))
         rate, counts = watched_run()
         if watched_first:
-            self.baseline.append(graph_steps_per_s(seconds))
+            self.baseline.append(steady_run(seconds))
         self.rates.append(rate)
         self.received = {t: self.received.get(t, 0) + n for t, n in counts.items()}
 
@@ -231,122 +356,99 @@ class Way:
 
     def note(self) -> str:
         pairs = ", ".join(f"{w:,.0f}/{b:,.0f}" for w, b in zip(self.rates, self.baseline, strict=True))
-        return f"runs watched/unwatched {pairs}"
+        return f"median of the pairs' ratios; runs watched/unwatched {pairs} samples/s"
 
 
-def in_process(seconds: float, max_rate_hz: float = 0.0) -> tuple[float, dict[str, int]]:
-    """A graph with a view node of its own (its server in a process of its own) and a client."""
-    port = free_port()
-    client = start(["-c", CLIENT, str(port), *WATCHED])
-    try:
-        rate = graph_steps_per_s(seconds, view_port=port, max_rate_hz=max_rate_hz)
-    finally:
-        out = stop(client)
-    return rate, counts_of(out)
+def view_idle_in_graph(seconds: float) -> tuple[float, dict[str, int]]:
+    return steady_run(seconds, view_in_graph(free_port())), {}
 
 
-def view_idle(seconds: float) -> tuple[float, dict[str, int]]:
-    """A graph with ``maglev view`` beside it and no client."""
+def view_idle_beside(seconds: float) -> tuple[float, dict[str, int]]:
     view = watching(["-m", "maglev_experiments.cli.main", "view", "--port", "0"], "serving")
     try:
-        return graph_steps_per_s(seconds), {}
+        return steady_run(seconds), {}
     finally:
         stop(view)
 
 
-def view_watched(seconds: float, port: int) -> tuple[float, dict[str, int]]:
-    """A graph with the ``maglev view`` on ``port`` beside it (its topics known) and a client on it."""
-    client = watching(["-c", CLIENT, str(port), *WATCHED], "subscribed")
-    try:
-        rate = graph_steps_per_s(seconds)
-    finally:
-        out = stop(client)
-    return rate, counts_of(out)
-
-
-def traffic_beside(seconds: float, samples_per_s: float) -> tuple[float, dict[str, int]]:
-    """A graph unwatched, with :data:`TRAFFIC` at ``samples_per_s`` messages a topic and the client on
-    it beside the graph."""
-    port = free_port()
-    sizes = ",".join(str(n) for n in WATCHED_BYTES)
-    traffic = watching(["-c", TRAFFIC, str(port), f"{samples_per_s:.0f}", sizes, *WATCHED], "feeding")
-    try:
-        client = watching(["-c", CLIENT, str(port), *WATCHED], "subscribed")
-        try:
-            rate = graph_steps_per_s(seconds)
-        finally:
-            out = stop(client)
-    finally:
-        stop(traffic)
-    return rate, counts_of(out)
-
-
 def bare_subscribed(seconds: float) -> tuple[float, dict[str, int]]:
-    """A graph with :data:`BARE_SUBSCRIBER` on the watched topics beside it."""
     from maglev_plant.graph_contract import TOPICS
 
     types = {"/" + t.name.lstrip("/"): t.msgtype for t in TOPICS}  # (the rig's namespace is the root)
     subscriber = watching(["-c", BARE_SUBSCRIBER, *(f"{t}={types[t]}" for t in WATCHED)], "subscribed")
     try:
-        rate = graph_steps_per_s(seconds)
+        rate = steady_run(seconds)
     finally:
         out = stop(subscriber)
-    return rate, counts_of(out)
-
-
-def _received(counts: dict[str, int]) -> str:
-    each = ", ".join(f"{t} {n:,}" for t, n in counts.items())
-    return f"the client received {sum(counts.values()):,} messages ({each})"
+    return rate, last_json(out)
 
 
 def main(argv: list[str] | None = None) -> list[Figure]:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--seconds", type=float, default=30.0, help="plant seconds per run (1 kHz)")
-    parser.add_argument("--runs", type=int, default=6, help="pairs of runs of each way (medians: the figure)")
+    parser.add_argument("--toggled-seconds", type=float, default=75.0,
+                        help="wall seconds of each run watched on and off (about 60 blocks of each at 0.6 s)")
+    parser.add_argument("--block", type=float, default=0.6, help="seconds watched, then unwatched, and so on")
+    parser.add_argument("--seconds", type=float, default=30.0,
+                        help="plant seconds of each run of a pair (1 kHz; its second half is timed)")
+    parser.add_argument("--runs", type=int, default=8, help="pairs of runs of each way (medians: the figure)")
     parser.add_argument("--no-pin", action="store_true", help="let every process run on every CPU")
     args, _ = parser.parse_known_args(argv)
     pin_cpus(not args.no_pin)
-    secs = args.seconds
-    # Not counted: the first graph of a process runs about 20 % faster than the ones after it (9.6-10k
-    # against ~8k samples/s in every probe here), and as the first unwatched run it raised the baseline.
-    graph_steps_per_s(min(secs, 10.0))
-    idle, beside, bare, inside, thinned, traffic = Way(), Way(), Way(), Way(), Way(), Way()
+    # Not counted: the first graph of a process runs about 20 % faster than the ones after it.
+    graph_run(10.0)
+    speed = steady_run(30.0)
+    print(f"bench_view: the graph runs {speed:,.0f} samples/s unwatched", file=sys.stderr)
+    figures: list[Figure] = []
+
+    def toggled_figure(name: str, goal: str = "", **how: Any) -> None:
+        rate, ratios, received = toggled(args.toggled_seconds, args.block, speed, **how)
+        value, low, high = median_interval(ratios)
+        got = (f"the client received {received['watched']:,} messages in watched blocks, "
+               f"{received['unwatched']:,} in unwatched ones (in flight at a switch)") if received else "no client"
+        figures.append(Figure(
+            "bench_view", name, value, "x unwatched", "unwatched blocks of the same run (= 1)", 1.0, goal=goal,
+            note=f"median of {len(ratios)} watched blocks' ratios, 95 % interval {low:.3f}-{high:.3f}; "
+                 f"the run: {rate:,.0f} samples/s; {got}"))
+
+    toggled_figure("maglev up --view (in the graph's process), a client on the layout's 5 topics", ">= 0.9",
+                   view_port=(port := free_port()), client_port=port)
+    toggled_figure(f"maglev up --view --view-max-rate-hz {THINNED_HZ:g}, that client", ">= 0.9",
+                   view_port=(port := free_port()), max_rate_hz=THINNED_HZ, client_port=port)
     view = watching(["-m", "maglev_experiments.cli.main", "view", "--port", "0"], "serving")
     try:
         port = int(re.search(r"serving ws://[\d.]+:(\d+)", view.ready_line).group(1))  # type: ignore[attr-defined, union-attr]
-        graph_steps_per_s(min(secs, 10.0))  # (its topics become known to the view: it offers what it finds)
-        for _ in range(args.runs):  # unwatched: the view beside is idle between its clients
-            beside.pair(secs, lambda: view_watched(secs, port))
+        graph_run(10.0)  # (its topics become known to the view: it offers what it finds)
+        toggled_figure("maglev view beside the graph, that client", client_port=port)
     finally:
         stop(view)
+    port = free_port()
+    sizes = ",".join(str(n) for n in WATCHED_BYTES)
+    traffic = watching(["-c", TRAFFIC, str(port), f"{speed:.0f}", sizes, *WATCHED], "feeding")
+    try:
+        toggled_figure("no view: the same Foxglove traffic beside the graph (a relayed server fed at the "
+                       "graph's rate by a process of its own), that client", client_port=port)
+    finally:
+        stop(traffic)
+    toggled_figure("no view, no client: the blocks laid on an unwatched run (the method's null)",
+                   "= 1 within its interval")
+
+    idle_in, idle_beside, bare = Way(), Way(), Way()
     for _ in range(args.runs):
-        idle.pair(secs, lambda: view_idle(secs))
-        bare.pair(secs, lambda: bare_subscribed(secs))
-        inside.pair(secs, lambda: in_process(secs))
-        thinned.pair(secs, lambda: in_process(secs, THINNED_HZ))
-        traffic.pair(secs, lambda: traffic_beside(secs, median(inside.rates)))  # (the rate it was watched at)
-
-    def figure(name: str, way: Way, note: str, goal: str = "", partner: str = "the same graph unwatched") -> Figure:
-        # (the ratio of each pair, then their median: a slow minute of the machine falls on both runs
-        # of a pair; the medians of the runs are in the note)
-        return Figure("bench_view", name, way.ratio, "x its partner", f"{partner}, run beside it (= 1)", 1.0,
-                      goal=goal, note=f"median of the pairs' ratios; {way.note()} (medians {median(way.rates):,.0f}"
-                      f"/{median(way.baseline):,.0f} samples/s); {note}")
-
-    return [
-        figure("maglev view beside the graph, no client", idle, "an idle view reads nothing", ">= 0.9"),
-        figure("maglev view beside the graph, a client on the layout's 5 topics", beside, _received(beside.received),
-               partner="the same graph, that view idle beside it"),
-        figure("a bare rclpy subscriber beside the graph (no Foxglove), the same 5 topics", bare,
-               "what any DDS reader costs; it received " + _received(bare.received)[20:]),
-        figure("maglev up --view (in the graph's process), a client on the layout's 5 topics", inside,
-               _received(inside.received), ">= 0.9"),
-        figure(f"maglev up --view --view-max-rate-hz {THINNED_HZ:g}, that client", thinned,
-               _received(thinned.received), ">= 0.9"),
-        figure("no view: the same Foxglove traffic beside the graph (a relayed server fed by a process of its "
-               "own at the watched graph's rate, that client)", traffic,
-               "what that traffic on the other CPU costs the graph's CPU by itself; " + _received(traffic.received)),
-    ]
+        idle_in.pair(args.seconds, lambda: view_idle_in_graph(args.seconds))
+        idle_beside.pair(args.seconds, lambda: view_idle_beside(args.seconds))
+        bare.pair(args.seconds, lambda: bare_subscribed(args.seconds))
+    received = ", ".join(f"{t} {n:,}" for t, n in bare.received.items())
+    for name, way, goal, note in (
+        ("maglev up --view, no client (pairs of runs)", idle_in, ">= 0.95", "an idle view reads nothing"),
+        ("maglev view beside the graph, no client (pairs of runs)", idle_beside, ">= 0.95",
+         "an idle view reads nothing"),
+        ("a bare rclpy subscriber beside the graph (no Foxglove), the layout's 5 topics (pairs of runs)", bare, "",
+         f"what any DDS reader costs; it received {sum(bare.received.values()):,} messages ({received})"),
+    ):
+        figures.append(Figure("bench_view", name, way.ratio, "x unwatched",
+                              "the same graph unwatched, next to it (= 1)", 1.0, goal=goal,
+                              note=f"{way.note()}; {note}"))
+    return figures
 
 
 if __name__ == "__main__":

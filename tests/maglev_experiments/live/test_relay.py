@@ -31,9 +31,13 @@ def advertise_clock(bridge: RelayedBridge) -> None:
 def subscribed(bridge: RelayedBridge, changed: threading.Event, client: FoxgloveClient, *topics: str) -> None:
     assert client.wait_for(lambda c: set(topics) <= c.channels.keys(), TIMEOUT_S), client.channels.keys()
     client.subscribe(*topics)
-    assert changed.wait(TIMEOUT_S)
+    wanted_becomes(bridge, changed, set(topics))
+
+
+def wanted_becomes(bridge: RelayedBridge, changed: threading.Event, topics: set[str]) -> None:
+    """Wait on ``on_demand`` until the bridge says ``topics`` are wanted."""
     deadline = time.monotonic() + TIMEOUT_S
-    while bridge.wanted() != set(topics):  # (each subscription is its own change)
+    while bridge.wanted() != topics:  # (each subscription is its own change)
         assert changed.wait(max(0.0, deadline - time.monotonic())), bridge.wanted()
         changed.clear()
 
@@ -60,6 +64,59 @@ def test_stamped_messages_go_out_untouched_at_their_stamp_and_the_time_after_the
         assert client.times_ns[-1] == stamps[-1]
     assert bridge.forwarded == len(stamps) + 1  # what the server sent, once it ended
     assert bridge._proc.poll() == 0  # (closed: its process ended, by itself)
+
+
+def test_an_unsubscribed_client_gets_nothing_more_and_a_new_subscription_starts_afresh() -> None:
+    changed = threading.Event()
+    with RelayedBridge(port=0, on_demand=changed.set, flush_period_s=None) as bridge:  # (flushed by hand)
+        advertise_clock(bridge)
+        send = bridge.stamped_sender("/clock")
+        with FoxgloveClient.open(bridge.port) as client:
+            subscribed(bridge, changed, client, "/clock")
+            watched = [clock_cdr(k * 10**6) for k in range(100)]
+            for data in watched:
+                send(data)
+            bridge.flush()
+            assert client.wait_for(lambda c: len(c.of("/clock")) == len(watched), TIMEOUT_S)
+            client.unsubscribe()
+            assert client.subscribed == []
+            wanted_becomes(bridge, changed, set())  # on_demand: nobody watches now
+            for k in range(100, 200):  # relayed (or dropped first), but to nobody
+                send(clock_cdr(k * 10**6))
+            bridge.flush()
+            client.subscribe("/clock")
+            wanted_becomes(bridge, changed, {"/clock"})
+            again = [clock_cdr(k * 10**6) for k in range(200, 300)]
+            for data in again:
+                send(data)
+            bridge.flush()
+            assert client.wait_for(lambda c: c.of("/clock")[-1][1] == again[-1], TIMEOUT_S)
+    assert [data for _, data in client.of("/clock")] == watched + again
+
+
+def test_a_batch_larger_than_the_pipe_is_written_over_the_next_flushes_whole_and_in_order() -> None:
+    changed = threading.Event()
+    with RelayedBridge(port=0, on_demand=changed.set, flush_period_s=None) as bridge:  # (flushed by hand)
+        advertise_clock(bridge)
+        with FoxgloveClient.open(bridge.port) as client:
+            subscribed(bridge, changed, client, "/clock")
+            stamps = [k * 1_000_000 for k in range(8000)]
+            padding = bytes(3 * relay.PIPE_BYTES // len(stamps))  # (the batch: three times the pipe's buffer)
+            send = bridge.stamped_sender("/clock")
+            for t in stamps:
+                send(clock_cdr(t) + padding)
+            os.kill(bridge._proc.pid, signal.SIGSTOP)  # (the server reads nothing while the batch is written)
+            try:
+                assert bridge.flush() == len(stamps)  # returns: the pipe never blocks the rig's thread
+                assert bridge._head_started and bridge.forwarded == 0  # it took a part, the rest waits
+            finally:
+                os.kill(bridge._proc.pid, signal.SIGCONT)
+            deadline = time.monotonic() + TIMEOUT_S
+            while len(client.of("/clock")) < len(stamps) and time.monotonic() < deadline:
+                bridge.flush()  # (nothing new: what waits goes on)
+                client.pump(0.05)
+            assert not bridge._batches and bridge.dropped == 0
+        assert client.of("/clock") == [(t, clock_cdr(t) + padding) for t in stamps]
 
 
 def test_the_server_process_thins_to_one_message_per_interval_of_log_time() -> None:
@@ -112,7 +169,7 @@ def test_the_server_process_ends_with_its_owner_even_when_the_owner_is_killed() 
 def test_a_server_process_that_stops_reading_costs_a_bounded_queue_and_is_ended_on_close(monkeypatch) -> None:
     monkeypatch.setattr(relay, "STOP_TIMEOUT_S", 1.0)
     changed = threading.Event()
-    bridge = RelayedBridge(port=0, on_demand=changed.set, flush_period_s=3600.0)  # (flushed by hand here)
+    bridge = RelayedBridge(port=0, on_demand=changed.set, flush_period_s=None)  # (flushed by hand)
     try:
         advertise_clock(bridge)
         with FoxgloveClient.open(bridge.port) as client:
@@ -125,7 +182,7 @@ def test_a_server_process_that_stops_reading_costs_a_bounded_queue_and_is_ended_
                 for k in range(each):
                     send(clock_cdr(b * 10**9 + k * 10**6) + padding)
                 bridge.flush()
-            assert len(bridge._batches) <= relay.BATCHES_KEPT
+            assert len(bridge._batches) <= relay.BATCHES_KEPT + 1  # (+ the one the pipe took a part of)
             assert bridge.dropped >= each * (batches - relay.BATCHES_KEPT - 10)  # the oldest went
         started = time.monotonic()
     finally:

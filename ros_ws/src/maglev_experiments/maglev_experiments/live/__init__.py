@@ -12,6 +12,11 @@ import math
 DEFAULT_PORT = 8765
 #: Loopback by default: a rig's data is not served to the network unless asked (``--host 0.0.0.0``).
 DEFAULT_HOST = "127.0.0.1"
+#: How often queued messages go to the server, s: 25 batches a second, a live plot's frame rate.
+#: Each batch wakes the server's writer once, not once a message, and each takes the GIL once: in a
+#: rig's process a flush every 5 ms held the lock-step graph to 0.81-0.90 of its speed, every 50 ms
+#: to 0.87-0.94 (bench_view's in-process way, thinned to 200 Hz, before :mod:`.relay`).
+FLUSH_PERIOD_S = 0.04
 
 
 def check_port(port: int) -> int:

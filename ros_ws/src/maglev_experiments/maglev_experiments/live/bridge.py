@@ -5,11 +5,11 @@ from the graph, :mod:`.bag_source` from a bag.
 
 Messages are sent in batches: :meth:`FoxgloveBridge.forward` only queues (a deque append, well
 under a microsecond, in the publisher's call when the view shares the rig's process), and a thread
-of the bridge hands the queue to the server every :data:`FLUSH_PERIOD_S` (and sleeps while nobody
-watches). Sent one by one as they came, each message woke the server's writer thread: a lock-step
-graph watched from its own process ran at 0.67 of its unwatched rate (bench_view). Batched, the
-``Channel.log`` calls still hold the GIL for about 2 us a message, which held such a graph to
-0.84-0.90: a view in a rig's process serves from a process of its own (:mod:`.relay`), with this
+of the bridge hands the queue to the server every :data:`~maglev_experiments.live.FLUSH_PERIOD_S`
+(and sleeps while nobody watches). Sent one by one as they came, each message woke the server's
+writer thread: a lock-step graph watched from its own process ran at 0.67 of its unwatched rate
+(bench_view). Batched, the ``Channel.log`` calls still hold the GIL for about 2 us a message, which
+held such a graph to 0.84-0.90: a view in a rig's process serves from a process of its own (:mod:`.relay`), with this
 bridge there.
 
 Subscriptions follow the clients: :meth:`FoxgloveBridge.wanted` is the set of topics some client
@@ -32,7 +32,7 @@ from foxglove import Channel, Context, Schema
 from foxglove.websocket import Capability, ChannelView, Client, ServerListener
 
 from maglev_experiments.bags.recorder import LEADING_STAMP
-from maglev_experiments.live import DEFAULT_HOST, DEFAULT_PORT, check_port, min_interval_ns
+from maglev_experiments.live import DEFAULT_HOST, DEFAULT_PORT, FLUSH_PERIOD_S, check_port, min_interval_ns
 
 __all__ = [
     "DEFAULT_HOST", "DEFAULT_PORT", "FLUSH_PERIOD_S", "MESSAGE_ENCODING", "SCHEMA_ENCODING", "TIME_INTERVAL_NS",
@@ -41,11 +41,6 @@ __all__ = [
 
 SCHEMA_ENCODING = "ros2msg"
 MESSAGE_ENCODING = "cdr"
-#: How often the queued messages go to the server, s: 25 batches a second, a live plot's frame rate.
-#: Each batch wakes the server's writer once, not once a message, and each takes the GIL once: in a
-#: rig's process a flush every 5 ms held the lock-step graph to 0.81-0.90 of its speed, every 50 ms
-#: to 0.87-0.94 (bench_view's in-process way, thinned to 200 Hz).
-FLUSH_PERIOD_S = 0.04
 #: Messages the server queues per client before it drops the oldest: a batch at full rate (5 topics
 #: of a 9 kHz lock-step graph: 1,800 in 40 ms) must fit, with room for a client a little behind.
 CLIENT_BACKLOG = 16384

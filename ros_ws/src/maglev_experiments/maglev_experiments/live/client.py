@@ -3,7 +3,7 @@ tests and the benchmark of ``maglev view`` (the Foxglove app is the client a use
 
 Speaks what the Foxglove app speaks to a server (the SDK's server names the protocol
 ``foxglove.sdk.v1``; it is the ``foxglove.websocket.v1`` message set): reads ``serverInfo`` and ``advertise``, sends
-``subscribe``, and splits the binary frames into message data (opcode 1: subscription id, log
+``subscribe`` and ``unsubscribe``, and splits the binary frames into message data (opcode 1: subscription id, log
 time, payload) and time (opcode 2).
 """
 
@@ -35,7 +35,8 @@ class FoxgloveClient:
     channels: dict[str, dict[str, Any]] = field(default_factory=dict)  # by topic
     received: list[tuple[str, int, bytes]] = field(default_factory=list)  # (topic, log_time_ns, payload)
     times_ns: list[int] = field(default_factory=list)
-    _subscriptions: dict[int, str] = field(default_factory=dict)
+    _subscriptions: dict[int, str] = field(default_factory=dict)  # every id given, by id (ids are not reused)
+    _active: set[int] = field(default_factory=set)  # the ids subscribed now
     closed: bool = False  # the server closed the connection
 
     @classmethod
@@ -80,6 +81,7 @@ class FoxgloveClient:
                 self.channels = {t: c for t, c in self.channels.items() if c["id"] not in op["channelIds"]}
         elif frame[0] == 1:
             _, sub, log_time = _MESSAGE_DATA.unpack_from(frame)
+            # (a message of a subscription just ended may still come: the server sent it before it knew)
             self.received.append((self._subscriptions[sub], log_time, bytes(frame[_MESSAGE_DATA.size:])))
         elif frame[0] == 2:
             self.times_ns.append(_TIME.unpack_from(frame)[1])
@@ -100,8 +102,20 @@ class FoxgloveClient:
         for topic in topics:
             sub = len(self._subscriptions) + 1
             self._subscriptions[sub] = topic
+            self._active.add(sub)
             subs.append({"id": sub, "channelId": self.channels[topic]["id"]})
         self.ws.send(json.dumps({"op": "subscribe", "subscriptions": subs}))
+
+    def unsubscribe(self, *topics: str) -> None:
+        """End this client's subscriptions of ``topics`` (all of them when none is named)."""
+        ended = sorted(s for s in self._active if not topics or self._subscriptions[s] in topics)
+        self._active.difference_update(ended)
+        self.ws.send(json.dumps({"op": "unsubscribe", "subscriptionIds": ended}))
+
+    @property
+    def subscribed(self) -> list[str]:
+        """Topics subscribed now."""
+        return sorted({self._subscriptions[s] for s in self._active})
 
     def of(self, topic: str) -> list[tuple[int, bytes]]:
         """``(log_time_ns, payload)`` received on ``topic``."""

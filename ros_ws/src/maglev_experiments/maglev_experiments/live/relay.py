@@ -1,14 +1,22 @@
 """A Foxglove server in a process of its own, fed through a pipe: what a view in the rig's process
 (``maglev up --view``) serves from.
 
-Why: the SDK's ``Channel.log`` holds the GIL for about 2 us a message. Called by the bridge's
-flusher in the rig's process it took the GIL from a lock-step graph watched at full rate for a
-tenth of its time or more (bench_view: 0.84-0.90 of the unwatched graph). Here a message costs the
-rig's process one C call inside the publishing call (the listener is a list's own ``append``) and,
-:data:`~maglev_experiments.live.bridge.FLUSH_PERIOD_S` apart, a share of a join and of a pipe write
-per topic, the GIL released while the pipe takes the batch. The server's process, with a GIL of
-its own and on the CPUs its parent ran on when it started it, does the per-message work: read the
-stamp, thin (``max_rate_hz``), log. It ends when its parent closes the pipe, and with its parent.
+Why: the SDK's ``Channel.log`` holds the GIL for about 2 us a message; called in the rig's process
+it took a lock-step graph watched at full rate down to 0.84-0.90 of its speed. Here a message
+costs the rig's process one C call inside the publishing call (the listener is a list's own
+``append``) and, once a batch, a share of a join and of a pipe write. The server's process, with a
+GIL of its own and on the CPUs its parent ran on when it started it, does the per-message work:
+read the stamp, thin (``max_rate_hz``), log. It ends when its parent closes the pipe, and with its
+parent.
+
+Who makes and writes the batches: whoever calls :meth:`RelayedBridge.flush`, the view node's
+executor between the rig's callbacks (``flush_period_s=None``), or else a thread of the bridge.
+No thread writes the pipe on its own: a thread of the rig's process that wakes on the other CPU
+takes the GIL from the rig's thread and can be preempted there holding it, which cost more than
+its work (bench_view, a client on the layout's 5 topics at full rate: the graph kept 0.77-0.81 of
+its speed with a flusher and a writer thread, 0.83-0.85 with the writer alone, 0.93-0.94 with
+neither). So the pipe does not block: what it cannot take waits for the next flush, and past
+:data:`BATCHES_KEPT` batches waiting the oldest goes.
 
 :class:`RelayedBridge` has :class:`~maglev_experiments.live.bridge.FoxgloveBridge`'s interface;
 ``python -m maglev_experiments.live.relay`` is the server's side (not a command for users).
@@ -22,11 +30,13 @@ import contextlib
 import fcntl
 import json
 import os
+import select
 import signal
 import struct
 import subprocess
 import sys
 import threading
+import time
 from array import array
 from collections import deque
 from collections.abc import Callable, Mapping
@@ -34,7 +44,7 @@ from enum import IntEnum
 from types import MappingProxyType
 from typing import IO, Any
 
-from maglev_experiments.live import DEFAULT_HOST, DEFAULT_PORT, check_port, min_interval_ns
+from maglev_experiments.live import DEFAULT_HOST, DEFAULT_PORT, FLUSH_PERIOD_S, check_port, min_interval_ns
 
 __all__ = ["START_TIMEOUT_S", "RelayedBridge", "main"]
 
@@ -64,7 +74,8 @@ class _Kind(IntEnum):
 class RelayedBridge:
     """:class:`~maglev_experiments.live.bridge.FoxgloveBridge` served by a process of its own.
 
-    Parameters as the bridge's (``playback_time_range`` aside); ``start_timeout_s``: how long the
+    Parameters as the bridge's (``playback_time_range`` aside; ``flush_period_s=None``: the owner
+    calls :meth:`flush`, on the thread that runs the rig); ``start_timeout_s``: how long the
     server's process may take to bind (RuntimeError with its reason if it cannot, as the bridge
     raises). :meth:`stamped_sender` is the cheap path: a list's ``append``, called with each
     message's bytes. :attr:`forwarded` counts what was relayed, and once closed what the server sent.
@@ -72,13 +83,10 @@ class RelayedBridge:
 
     def __init__(self, *, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, name: str = "maglev",
                  on_demand: Callable[[], None] | None = None, max_rate_hz: float = 0.0,
-                 flush_period_s: float | None = None, start_timeout_s: float = START_TIMEOUT_S) -> None:
-        from maglev_experiments.live.bridge import FLUSH_PERIOD_S
-
+                 flush_period_s: float | None = FLUSH_PERIOD_S, start_timeout_s: float = START_TIMEOUT_S) -> None:
         check_port(port)
         min_interval_ns(max_rate_hz)  # (checked here: the server's process would only say it on stderr)
         self.host = host
-        self._period_s = FLUSH_PERIOD_S if flush_period_s is None else float(flush_period_s)
         self._on_demand = on_demand
         self._advertised: dict[str, Any] = {}
         self._senders: dict[str, Callable[[bytes, int], None]] = {}  # (forward is called per message)
@@ -88,9 +96,11 @@ class RelayedBridge:
         self._wanted: frozenset[str] = frozenset()
         self._watched = threading.Event()
         self._closing = threading.Event()
-        self._control: deque[bytes] = deque()  # advertisements: never dropped, written before any batch
-        self._batches: deque[tuple[bytes, int]] = deque()  # (frames, messages), at most BATCHES_KEPT
-        self._to_write = threading.Condition()
+        # Written, not yet taken by the pipe: (frames, messages; 0: an advertisement, never dropped).
+        # The first may be partly written; at most BATCHES_KEPT batches.
+        self._batches: deque[tuple[bytes | memoryview, int]] = deque()
+        self._head_started = False  # the first of _batches is partly written (it cannot be dropped)
+        self._writing = threading.Lock()  # (flush and advertise may come from two threads)
         self._broken = False
         self.forwarded = 0
         #: Messages dropped because the server's process did not read them in time.
@@ -101,8 +111,10 @@ class RelayedBridge:
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, close_fds=True)
         assert self._proc.stdin is not None and self._proc.stdout is not None
         self._pipe: IO[bytes] = self._proc.stdin
+        self._fd = self._pipe.fileno()
         with contextlib.suppress(OSError, AttributeError):  # (Linux; pipe-max-size caps it)
-            fcntl.fcntl(self._pipe.fileno(), fcntl.F_SETPIPE_SZ, PIPE_BYTES)
+            fcntl.fcntl(self._fd, fcntl.F_SETPIPE_SZ, PIPE_BYTES)
+        os.set_blocking(self._fd, False)  # a server's process that stops reading never blocks the rig
         self._replies: IO[bytes] = self._proc.stdout
         ready = self._first_reply(start_timeout_s)
         if "port" not in ready:
@@ -111,10 +123,11 @@ class RelayedBridge:
         self._port = int(ready["port"])
         self._reader = threading.Thread(target=self._read_replies, name="foxglove-relay-replies", daemon=True)
         self._reader.start()
-        self._flusher = threading.Thread(target=self._flush_until_closed, name="foxglove-flush", daemon=True)
-        self._flusher.start()
-        self._writer = threading.Thread(target=self._write_until_closed, name="foxglove-relay-pipe", daemon=True)
-        self._writer.start()
+        self._flusher: threading.Thread | None = None
+        if flush_period_s is not None:
+            self._flusher = threading.Thread(target=self._flush_until_closed, args=(float(flush_period_s),),
+                                             name="foxglove-flush", daemon=True)
+            self._flusher.start()
 
     def _first_reply(self, timeout_s: float) -> dict[str, Any]:
         got: list[bytes] = []
@@ -145,9 +158,7 @@ class RelayedBridge:
             return known
         index = len(self._stamped)
         payload = json.dumps({"topic": topic, "msgtype": msgtype, "definition": definition}).encode()
-        with self._to_write:
-            self._control.append(_HEADER.pack(_Kind.ADVERTISE, index, 0, len(payload)) + payload)
-            self._to_write.notify()
+        self._write(_HEADER.pack(_Kind.ADVERTISE, index, 0, len(payload)) + payload, 0)
         self._stamped.append([])
         self._advertised[topic] = AdvertisedTopic(topic, msgtype, index)
         return self._advertised[topic]
@@ -186,7 +197,12 @@ class RelayedBridge:
         return True
 
     def flush(self) -> int:
-        """Relay what is pending now as one batch; how many messages that was."""
+        """Relay what is pending now as one batch; how many messages that was. While nobody watches,
+        what was queued meanwhile (a race with an unsubscribe) goes, and only the time is relayed."""
+        if not self._watched.is_set():
+            for pending in self._stamped:
+                pending.clear()
+            self._timed.clear()
         frames: list[Any] = []
         sent = 0
         for index, pending in enumerate(self._stamped):
@@ -211,47 +227,67 @@ class RelayedBridge:
                 sent += len(mine)
         time_ns, self._time_ns = self._time_ns, None
         if not frames and time_ns is None:
+            if self._batches:  # (what the pipe could not take last time)
+                with self._writing:
+                    self._write_what_fits()
             return 0
         end = b"" if time_ns is None else _U64.pack(time_ns)
         frames += (_HEADER.pack(_Kind.END, 0, 0, len(end)), end)
-        with self._to_write:
-            if len(self._batches) >= BATCHES_KEPT:
-                self.dropped += self._batches.popleft()[1]
-            self._batches.append((b"".join(frames), sent))
-            self._to_write.notify()
+        self._write(b"".join(frames), sent)
         return sent
 
-    def _write_until_closed(self) -> None:
-        """The pipe's writer (a thread of its own: a server's process that stops reading blocks this
-        thread, not the flusher, whose batches then replace the oldest waiting ones)."""
-        while True:
-            with self._to_write:
-                while not (self._control or self._batches or self._closing.is_set()):
-                    self._to_write.wait()
-                if self._control:
-                    data, count = self._control.popleft(), 0
-                elif self._batches:
-                    data, count = self._batches.popleft()
-                else:
-                    return  # closing, and everything is written
+    def _write(self, data: bytes, count: int) -> None:
+        """Queue ``data`` (``count`` messages; 0: an advertisement) and give the pipe what it takes now.
+        The pipe does not block: what it cannot take waits for the next call, and past BATCHES_KEPT
+        batches waiting the oldest whole one goes (no thread of the rig's process ever waits for the
+        server's, and none takes the GIL from the rig's thread to write)."""
+        with self._writing:
             if self._broken:
-                continue
-            try:
-                self._pipe.write(data)  # (the GIL is released while the pipe takes it)
-                self._pipe.flush()
-                self.forwarded += count
-            except (BrokenPipeError, ValueError, OSError):  # the server's process ended: nothing to relay to
-                self._broken = True
+                return
+            waiting = [k for k, (_, n) in enumerate(self._batches) if n and (k or not self._head_started)]
+            if count and len(waiting) >= BATCHES_KEPT:
+                self.dropped += self._batches[waiting[0]][1]
+                del self._batches[waiting[0]]
+            self._batches.append((data, count))
+            self._write_what_fits()
 
-    def _flush_until_closed(self) -> None:
+    def _write_what_fits(self) -> bool:
+        """Give the pipe what it takes now; True once nothing waits. (Holding ``_writing``.)"""
+        while self._batches and not self._broken:
+            data, count = self._batches[0]
+            try:
+                n = os.write(self._fd, data)
+            except BlockingIOError:
+                return False
+            except OSError:  # the server's process ended: nothing to relay to
+                self._broken = True
+                break
+            if n < len(data):
+                self._batches[0] = (memoryview(data)[n:], count)
+                self._head_started = True
+                return False
+            self._batches.popleft()
+            self._head_started = False
+            self.forwarded += count
+        return True
+
+    def _write_the_rest(self, timeout_s: float) -> bool:
+        """Wait for the pipe to take everything, ``timeout_s`` at most; False: it did not."""
+        deadline = time.monotonic() + timeout_s
+        with self._writing:
+            while not self._write_what_fits():
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    return False
+                select.select([], [self._fd], [], min(left, 0.1))
+        return True
+
+    def _flush_until_closed(self, period_s: float) -> None:
         while not self._closing.is_set():
-            if not self._watched.wait(1.0):  # nobody watches: what was queued (a race with an unsubscribe) goes,
-                for pending in self._stamped:  # and the time goes out once a second
-                    pending.clear()
-                self._timed.clear()
+            if not self._watched.wait(1.0):  # nobody watches: the time goes out once a second
                 self.flush()
                 continue
-            if not self._closing.wait(self._period_s):
+            if not self._closing.wait(period_s):
                 self.flush()
 
     def _read_replies(self) -> None:
@@ -271,14 +307,11 @@ class RelayedBridge:
             return
         self._closing.set()
         self._watched.set()  # (wakes a flusher asleep on it)
-        self._flusher.join()
+        if self._flusher is not None:
+            self._flusher.join()
         self.flush()
-        with self._to_write:
-            self._to_write.notify()
-        self._writer.join(STOP_TIMEOUT_S)
-        if self._writer.is_alive():  # the server's process reads nothing: it goes (the write fails then)
+        if not self._write_the_rest(STOP_TIMEOUT_S):  # the server's process reads nothing: it goes
             self._proc.kill()
-            self._writer.join()
         self._stop_process()
         self._reader.join(STOP_TIMEOUT_S)
 

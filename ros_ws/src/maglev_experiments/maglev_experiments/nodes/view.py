@@ -35,7 +35,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from maglev_experiments.bags.errors import UnknownTypeError
 from maglev_experiments.bags.recorder import leading_stamp_ns
 from maglev_experiments.bags.typestore import maglev_typestore, message_definition
-from maglev_experiments.live import DEFAULT_HOST, DEFAULT_PORT, min_interval_ns
+from maglev_experiments.live import DEFAULT_HOST, DEFAULT_PORT, FLUSH_PERIOD_S, min_interval_ns
 from maglev_experiments.live.bridge import FoxgloveBridge
 from maglev_experiments.live.relay import RelayedBridge
 from maglev_experiments.nodes.recorder import PLANT_STAMPED_TYPES, is_hidden, message_class
@@ -84,8 +84,17 @@ class ViewNode(Node):
         #: Topics found but not offered, with the reason (a type without a definition here).
         self.skipped: dict[str, str] = {}
         self._demand_changed = threading.Event()
-        bridge_type = RelayedBridge if server_process else FoxgloveBridge
-        self.bridge = bridge_type(host=host, port=port, on_demand=self._demand_changed.set, max_rate_hz=max_rate_hz)
+        self.bridge: FoxgloveBridge | RelayedBridge
+        if server_process:
+            # The batches are made and written on this node's executor, between the rig's callbacks:
+            # a thread of the bridge took the GIL from the rig's thread from the other CPU, and could
+            # be preempted there holding it (live/relay.py says what that cost).
+            self.bridge = RelayedBridge(host=host, port=port, on_demand=self._demand_changed.set,
+                                        max_rate_hz=max_rate_hz, flush_period_s=None)
+            self._flush = steady_timer(self, FLUSH_PERIOD_S, self._on_flush_timer)
+        else:
+            self.bridge = FoxgloveBridge(host=host, port=port, on_demand=self._demand_changed.set,
+                                         max_rate_hz=max_rate_hz)
         self._discovery = steady_timer(self, discovery_period_s, self._on_discovery_timer)
         self._demand = steady_timer(self, DEMAND_PERIOD_S, self._on_demand_timer)
         self.discover()
@@ -106,6 +115,9 @@ class ViewNode(Node):
             self.bridge.advertise(topic, msgtype, definition)
             new.append(topic)
         return new
+
+    def _on_flush_timer(self) -> None:
+        self.bridge.flush()
 
     def _on_discovery_timer(self) -> None:
         self.discover()
