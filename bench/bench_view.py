@@ -388,9 +388,9 @@ def main(argv: list[str] | None = None) -> list[Figure]:
     parser.add_argument("--toggled-seconds", type=float, default=75.0,
                         help="wall seconds of each run watched on and off (about 60 blocks of each at 0.6 s)")
     parser.add_argument("--block", type=float, default=0.6, help="seconds watched, then unwatched, and so on")
-    parser.add_argument("--seconds", type=float, default=30.0,
+    parser.add_argument("--seconds", type=float, default=120.0,
                         help="plant seconds of each run of a pair (1 kHz; its second half is timed)")
-    parser.add_argument("--runs", type=int, default=8, help="pairs of runs of each way (medians: the figure)")
+    parser.add_argument("--runs", type=int, default=6, help="pairs of runs of each way (medians: the figure)")
     parser.add_argument("--no-pin", action="store_true", help="let every process run on every CPU")
     args, _ = parser.parse_known_args(argv)
     pin_cpus(not args.no_pin)
