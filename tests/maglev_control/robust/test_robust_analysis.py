@@ -80,4 +80,8 @@ def test_dg_augmented_plant_realises_the_scaled_condition(structured_problem, st
     gn = np.stack([np.zeros(w.size) if h is None else freqresp(h, w)[:, 1, 0] for h in hn], axis=1)
     expected = dval[:, :, None] * m / dval[:, None, :] * gh[:, None, :] / b.upper_peak
     expected[:, np.arange(5), np.arange(5)] -= gn
-    np.testing.assert_allclose(got, expected, rtol=1e-6, atol=1e-5)  # the scaled matrix has norm ~1
+    # Rounding, against the matrix's norm (~1): a 60-state realisation at 0.02 rad/s keeps about
+    # 1e-5 of it, and how much depends on the BLAS kernel (OpenBLAS Zen and Haswell 1.5e-5,
+    # SkylakeX 1.6e-6; the D-K before it differs too). A wrong term is of the order of the norm.
+    error = np.abs(got - expected).max(axis=(1, 2))
+    assert np.all(error <= 1e-4 * np.linalg.norm(expected, 2, axis=(1, 2))), error.max()
