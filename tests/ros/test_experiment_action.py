@@ -162,7 +162,7 @@ def test_attaches_to_a_running_rig(tmp_path) -> None:
             "harmonic", {"freq_hz": 12.0, "n_periods": 12}, bag, options(attach="always", discovery_s=20.0)
         )
         assert result.attached and result.success, result.message
-        assert result.recording["complete"]
+        assert result.recording["complete"], result.recording
         index, _ = per_sample(bag, "/force")
         start = result.goals[0].summary["start_sample_index"]
         assert set(range(start, start + 1000)) <= set(index.tolist())  # every forced sample recorded
