@@ -190,24 +190,25 @@ def graph_run(seconds: float, extra_nodes: Callable[[Any], list[Any]] | None = N
     ``(monotonic s, plant s)`` every :data:`SAMPLE_PERIOD_S` while it runs."""
     plant_s = [0.0]
     done = threading.Event()
+    sampler: threading.Thread | None = None
+    if marks is not None:
+        def sample(marks: list[tuple[float, float]] = marks) -> None:
+            while not done.wait(SAMPLE_PERIOD_S):
+                marks.append((time.monotonic(), plant_s[0]))
 
-    def sample() -> None:
-        while not done.wait(SAMPLE_PERIOD_S):
-            marks.append((time.monotonic(), plant_s[0]))  # type: ignore[union-attr]
+        sampler = threading.Thread(target=sample, daemon=True)
+        sampler.start()
 
     def progress(t_s: float, _: float) -> None:
         plant_s[0] = t_s
 
-    sampler = threading.Thread(target=sample, daemon=True)
-    if marks is not None:
-        sampler.start()
     try:
         run = run_graph(GraphOptions(duration_s=seconds, rate_hz=RATE_HZ, record_gaps=False, publish_state=True),
                         domain_id=DOMAIN_ID, extra_nodes=extra_nodes, wait_for_force=False,
-                        on_progress=progress if marks is not None else None)
+                        on_progress=progress if sampler is not None else None)
     finally:
         done.set()
-        if marks is not None:
+        if sampler is not None:
             sampler.join()
     if run.faulted:
         raise RuntimeError(f"bench_view: the graph faulted: {run.fault}")
@@ -322,7 +323,7 @@ def toggled(wall_s: float, block_s: float, samples_per_s: float, *, view_port: i
         counts = out["received"]
         received = {"watched": sum(n for n, (_, w) in zip(counts, switches, strict=False) if w),
                     "unwatched": sum(n for n, (_, w) in zip(counts, switches, strict=False) if not w)}
-    return rate, block_ratios([(t, p * RATE_HZ) for t, p in marks], switches), received
+    return rate, block_ratios(marks, switches), received
 
 
 # -- pairs of runs ----------------------------------------------------------------------------------
