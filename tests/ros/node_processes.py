@@ -54,10 +54,11 @@ class Processes:
         self.procs: list[subprocess.Popen] = []
         self.names: dict[int, str] = {}
 
-    def start(self, kind: str, *params: str, name: str | None = None, args: tuple[str, ...] = ()) -> subprocess.Popen:
+    def start(self, kind: str, *params: str, name: str | None = None, args: tuple[str, ...] = (),
+              ros_args: tuple[str, ...] = (), log_level: str = "warn") -> subprocess.Popen:
         package, exe = EXECUTABLES[kind]
         label = name or f"{kind}{len(self.procs)}"
-        cmd = [executable(package, exe), *args, "--ros-args", "--log-level", "warn"]
+        cmd = [executable(package, exe), *args, "--ros-args", *ros_args, "--log-level", log_level]
         for p in params:
             cmd += ["-p", p]
         out = open(self.log_dir / f"{label}.out", "w")
@@ -74,6 +75,20 @@ class Processes:
         lines = [ln for ln in (self.log_dir / f"{self.names[proc.pid]}.out").read_text().splitlines()
                  if ln.startswith("{")]
         return json.loads(lines[-1]) if lines else {}
+
+    def wait(self, proc: subprocess.Popen, timeout_s: float, *peers: subprocess.Popen) -> int:
+        """``proc``'s exit status; a process still running after ``timeout_s`` fails the test with
+        what it and its ``peers`` were doing and had logged (py-spy stacks, stderr), then is killed."""
+        try:
+            return proc.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            told = [f"{self.names[p.pid]} (pid {p.pid}, {'running' if p.poll() is None else f'exit {p.returncode}'}):"
+                    f"\nstderr: {self.stderr(p)[-2000:]}\n{stacks_of(p.pid) if p.poll() is None else ''}"
+                    for p in (proc, *peers)]
+            proc.kill()
+            proc.wait()
+            raise AssertionError(f"{self.names[proc.pid]} still running after {timeout_s:g} s\n"
+                                 + "\n".join(told)) from None
 
     def kill_all(self) -> None:
         for p in self.procs:

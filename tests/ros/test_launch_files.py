@@ -10,17 +10,14 @@ included file's. Each config file starts the plant and the controller through
 from __future__ import annotations
 
 import re
-import signal
-import subprocess
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
 from ament_index_python.packages import get_package_share_directory
-from node_processes import START_TIMEOUT_S
+from node_processes import START_TIMEOUT_S, stop_and_time
 
 from maglev_experiments.cli.up import executable
-from maglev_plant.process import STOP_DEADLINE_S
 
 SRC = Path(__file__).resolve().parents[2] / "ros_ws" / "src"
 LAUNCH_FILES = sorted(SRC.glob("*/launch/*.launch.xml"))
@@ -110,17 +107,12 @@ def load_model_name(parameter_set: str) -> str:
 
 @pytest.mark.parametrize("name", PARAMETER_SETS)
 def test_a_config_file_starts_plant_and_controller_through_params_file(name: str, procs) -> None:
-    config = str(_config(name))
-    ctl = subprocess.Popen([executable("maglev_control", "controller"), "--ros-args", "--params-file", config,
-                            "--log-level", "warn"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    procs.procs.append(ctl)  # killed by pid at teardown if the test ends early
-    plant = subprocess.run([executable("maglev_plant", "plant"), "--ros-args", "--params-file", config,
-                            "-p", "duration_s:=0.2"], capture_output=True, text=True, timeout=START_TIMEOUT_S)
-    assert plant.returncode == 0, plant.stderr[-2000:]
+    config = ("--params-file", str(_config(name)))
+    ctl = procs.start("controller", ros_args=config, name="controller")
+    plant = procs.start("plant", "duration_s:=0.2", ros_args=config, name="plant", log_level="info")
+    assert procs.wait(plant, START_TIMEOUT_S, ctl) == 0, procs.stderr(plant)[-2000:]
     model = load_model_name(name)
-    assert f"{model} ({name})" in plant.stderr  # the plant says what it levitates
-    summary = plant.stdout.strip().splitlines()[-1]
-    assert '"faulted": false' in summary
-    ctl.send_signal(signal.SIGINT)
-    _, err = ctl.communicate(timeout=5 * STOP_DEADLINE_S)
-    assert ctl.returncode == 0, err[-2000:]
+    assert f"{model} ({name})" in procs.stderr(plant)  # the plant says what it levitates
+    assert procs.stdout_json(plant)["faulted"] is False
+    code, _ = stop_and_time(ctl)
+    assert code == 0, procs.stderr(ctl)[-2000:]

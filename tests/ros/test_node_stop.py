@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -46,9 +47,20 @@ def test_realtime_plant_behind_schedule(procs, probe, signum) -> None:
 
 
 def test_lockstep_plant_waiting_for_a_controller(procs, probe) -> None:
-    plant = procs.start("plant", *LOCKSTEP_RIG, "duration_s:=600.0")
+    plant = procs.start("plant", *LOCKSTEP_RIG, "duration_s:=600.0", "peer_timeout_s:=0.25")
     assert probe.wait_for(lambda: len(probe.gaps) >= 2, START_TIMEOUT_S), "the plant did not publish"
     assert set(probe.gaps) == {0}, "a lock-step plant alone re-sends sample 0"
+    # It says so (after peer_timeout_s, then 4 times later each time), with what DDS matched: this
+    # probe (and any other node of the test process) on gap, nothing on coil_command.
+    said = re.compile(r"no controller has answered sample 0 in [0-9.]+ s; coil_command: 0 publishers "
+                      r"\(0 matched\); gap: ([0-9]+) subscribers? \(([0-9]+) matched\)")
+
+    def counts() -> list[tuple[int, int]]:
+        return [(int(m[1]), int(m[2])) for m in said.finditer(procs.stderr(plant))]
+
+    assert probe.wait_for(lambda: any(matched >= 1 for _, matched in counts()), START_TIMEOUT_S), \
+        procs.stderr(plant)[-2000:]
+    assert all(known >= matched for known, matched in counts())
     _assert_clean_stop(procs, plant, signal.SIGTERM)
 
 

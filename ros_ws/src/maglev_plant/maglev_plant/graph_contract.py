@@ -174,9 +174,26 @@ def subscription(node: Node, topic: Topic, callback: Callable[[Any], None], qos:
     ``raw``: the callback gets the serialized CDR bytes (decode with ``topic.wire``)."""
     return node.create_subscription(topic.msg_type, topic.name, callback, qos or topic.qos, raw=raw)
 
+def matching(node: Node, *endpoints: Any) -> str:
+    """What DDS matched of ``endpoints`` (publishers and subscriptions of ``node``) against what the
+    ROS graph knows of their peers, e.g. ``"gap: 1 subscriber (1 matched); coil_command: 0 publishers
+    (0 matched)"``: no peer on the graph is a peer not started or on another domain; peers on the
+    graph that DDS has not matched are a discovery or QoS problem, not a slow peer."""
+    parts = []
+    for ep in endpoints:
+        name, prefix = ep.topic_name, node.get_namespace().rstrip("/") + "/"
+        short = name[len(prefix):] if name.startswith(prefix) else name
+        if hasattr(ep, "get_subscription_count"):
+            known, matched, what = node.count_subscribers(name), ep.get_subscription_count(), "subscriber"
+        else:
+            known, matched, what = node.count_publishers(name), ep.get_publisher_count(), "publisher"
+        parts.append(f"{short}: {known} {what}{'' if known == 1 else 's'} ({matched} matched)")
+    return "; ".join(parts)
+
+
 __all__ = [
     "CLAIM_QOS", "CLOCK", "COIL_COMMAND", "COIL_CURRENT", "CONTROLLER_STATUS", "DATA_QOS", "DEFAULT_QOS",
     "DIAGNOSTICS", "EVENT_QOS", "EXPERIMENT_INFO", "EXPERIMENT_SWEEP_STEP", "FORCE", "GAP", "INFO_QOS",
     "PER_SAMPLE_TYPES", "PLANT_EVENTS", "PLANT_STATE", "RECORDED_TOPICS", "RIG_CLAIM", "TOPICS", "SampleTopic",
-    "Topic", "Unpublished", "publisher", "subscription",
+    "Topic", "Unpublished", "matching", "publisher", "subscription",
 ]  # fmt: skip

@@ -56,6 +56,7 @@ from maglev_plant.graph_contract import (
     PLANT_EVENTS,
     PLANT_STATE,
     Unpublished,
+    matching,
     publisher,
     subscription,
 )
@@ -191,6 +192,8 @@ class PlantNode(Node):
             self._publish(self.sim.sample())
         else:
             self._last_progress_index = -1
+            self._started_s = time.monotonic()
+            self._note_unanswered_after_s = self.peer_timeout_s  # (and 4 times later each time)
             steady_timer(self, RESEND_PERIOD_S, self._resend_if_stalled)
             self._publish(self.sim.sample())
         self.get_logger().info(
@@ -343,7 +346,18 @@ class PlantNode(Node):
                     and silent_s >= self.peer_timeout_s):
                 self._peer_silent = True
                 self._peer_timeout(silent_s)
+            elif self._waiting_since_s is None and self._pending_command is None:
+                self._note_no_controller()
         self._last_progress_index = self.sim.index
+
+    def _note_no_controller(self) -> None:
+        """A lock-step plant no controller has answered yet says so, with what DDS matched: a plant
+        started alone (or on another domain) waits for ever, quietly until now."""
+        waited_s = time.monotonic() - self._started_s
+        if waited_s >= self._note_unanswered_after_s:
+            self._note_unanswered_after_s *= 4.0
+            self.get_logger().warning(f"lock-step: no controller has answered sample {self.sim.index} in "
+                                      f"{waited_s:.1f} s; {matching(self, self._command_input, self.pub_gap)}")
 
     def _peer_timeout(self, silent_s: float) -> None:
         waiting_for = ("the force (experiment node)" if self._pending_command is not None

@@ -263,6 +263,16 @@ def _ready_action_client(node: rclpy.node.Node, executor: Any, recorder: Recorde
             action = ActionClient(node, RunExperiment, "run_experiment")
 
 
+def _action_server_seen(node: rclpy.node.Node, action: str = "/run_experiment") -> str:
+    """What the ROS graph has of ``action``'s server, for an error: an action client is ready only
+    when DDS has matched all five of its endpoints."""
+    services = [f"{part} {node.count_services(f'{action}/_action/{part}')}" for part in
+                ("send_goal", "cancel_goal", "get_result")]
+    topics = [f"{part} {node.count_publishers(f'{action}/_action/{part}')}" for part in ("status", "feedback")]
+    return (f"the action client of {action} is not ready; on the graph: servers {', '.join(services)}; "
+            f"publishers {', '.join(topics)}")
+
+
 def _run_session(goals: Sequence[Goal], bag_dir: Path | str, opts: SessionOptions,
                  on_feedback: FeedbackFn | None) -> SessionResult:
     context = Context()
@@ -306,8 +316,8 @@ def _run_session(goals: Sequence[Goal], bag_dir: Path | str, opts: SessionOption
                 raise ExperimentError("stopped by a signal while the graph came up")
             missing = [t for t in recorder.subscriptions_by_topic if not recorder.matched([t])]
             raise GraphError(
-                f"the graph did not come up within {opts.start_timeout_s:g} s; no publisher on "
-                f"{', '.join(missing) or 'the action server'}"
+                f"the graph did not come up within {opts.start_timeout_s:g} s; "
+                + (f"no publisher on {', '.join(missing)}" if missing else _action_server_seen(client_node))
             )
         outcomes: list[GoalOutcome] = []
         for i, (protocol, params) in enumerate(goals):
