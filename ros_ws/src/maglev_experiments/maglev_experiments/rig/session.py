@@ -263,14 +263,25 @@ def _ready_action_client(node: rclpy.node.Node, executor: Any, recorder: Recorde
             action = ActionClient(node, RunExperiment, "run_experiment")
 
 
-def _action_server_seen(node: rclpy.node.Node, action: str = "/run_experiment") -> str:
-    """What the ROS graph has of ``action``'s server, for an error: an action client is ready only
-    when DDS has matched all five of its endpoints."""
-    services = [f"{part} {node.count_services(f'{action}/_action/{part}')}" for part in
-                ("send_goal", "cancel_goal", "get_result")]
-    topics = [f"{part} {node.count_publishers(f'{action}/_action/{part}')}" for part in ("status", "feedback")]
-    return (f"the action client of {action} is not ready; on the graph: servers {', '.join(services)}; "
-            f"publishers {', '.join(topics)}")
+def _action_server_seen(node: rclpy.node.Node, action: str = "run_experiment") -> str:
+    """What the ROS graph has of ``action``'s server, for an error. rmw_fastrtps calls a service
+    available when the graph has request readers and response writers in equal numbers and the
+    client has matched some of each; an action, when its three services are and its status and
+    feedback have publishers. Endpoints are named by node and participant (a GUID prefix), so a
+    stale or half-made server shows."""
+    def owners(infos: list[Any]) -> str:
+        return "[" + ", ".join(f"{i.node_namespace.rstrip('/')}/{i.node_name}@{bytes(i.endpoint_gid[:12]).hex()}"
+                               for i in infos) + "]"
+
+    parts = []
+    for service in ("send_goal", "cancel_goal", "get_result"):
+        base = f"{action}/_action/{service}"
+        readers = node.get_subscriptions_info_by_topic(f"rq/{base}Request", no_mangle=True)
+        writers = node.get_publishers_info_by_topic(f"rr/{base}Reply", no_mangle=True)
+        parts.append(f"{service}: request readers {owners(readers)}, response writers {owners(writers)}")
+    for topic in ("status", "feedback"):
+        parts.append(f"{topic}: publishers {owners(node.get_publishers_info_by_topic(f'/{action}/_action/{topic}'))}")
+    return f"the action client of /{action} is not ready; on the graph: " + "; ".join(parts)
 
 
 def _run_session(goals: Sequence[Goal], bag_dir: Path | str, opts: SessionOptions,
