@@ -326,6 +326,46 @@ def toggled(wall_s: float, block_s: float, samples_per_s: float, *, view_port: i
     return rate, block_ratios(marks, switches), received
 
 
+def view_present_on_and_off(port: int, block_s: float,
+                            switches: list[tuple[float, bool]]) -> Callable[[Any], list[Any]]:
+    """``extra_nodes``: a view in the graph (no client) that leaves the executor for ``block_s``,
+    comes back for ``block_s``, and so on; ``switches`` gets ``(monotonic s, present from then on)``.
+    Out of the executor its timers (flush, discovery, demand) do not run: what an idle view does
+    to the graph while the executor has it, measured within one run. Not in it: the view's start
+    (its server's process, the first discovery), which the pairs of runs include."""
+    import rclpy
+
+    def nodes(context: Any) -> list[Any]:
+        view = view_in_graph(port)(context)[0]
+        toggler = rclpy.create_node("bench_presence", context=context)
+
+        def flip() -> None:
+            executor = toggler.executor
+            if executor is None:
+                return
+            present = not switches[-1][1] if switches else True
+            if switches:  # (the first call only marks: the view is in the executor from the start)
+                if present:
+                    executor.add_node(view)
+                else:
+                    executor.remove_node(view)
+            switches.append((time.monotonic(), present))
+
+        toggler.create_timer(block_s, flip)
+        return [view, toggler]
+    return nodes
+
+
+def presence_toggled(wall_s: float, block_s: float, samples_per_s: float) -> tuple[float, list[float]]:
+    """A run of about ``wall_s`` with an idle view in and out of its executor every ``block_s``;
+    the run's samples/s and the present blocks' ratios to their absent neighbours."""
+    marks: list[tuple[float, float]] = []
+    switches: list[tuple[float, bool]] = []
+    rate = graph_run(wall_s * samples_per_s / RATE_HZ, view_present_on_and_off(free_port(), block_s, switches),
+                     marks)
+    return rate, block_ratios(marks, switches)
+
+
 # -- pairs of runs ----------------------------------------------------------------------------------
 
 

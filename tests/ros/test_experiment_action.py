@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import json
 import os
 import signal
@@ -24,7 +25,7 @@ from maglev_experiments.protocols import ProtocolError, protocol_from_dict
 from maglev_experiments.rig.session import run_experiment
 from maglev_experiments.simulation.runner import design, run_loop
 from maglev_plant.models import load_model
-from maglev_plant.ros_spin import make_executor, spin_until
+from maglev_plant.ros_spin import close_graph, make_executor, spin_until
 
 RATE_HZ = 1000.0
 BAD_SWEEP = json.dumps({"from_hz": 13.0, "to_hz": 12.0, "step_hz": 0.5})  # step_hz must be < 0 going down
@@ -38,9 +39,9 @@ def test_node_rejects_a_bad_goal_and_names_the_field(ros_context) -> None:
     executor = make_executor(ros_context)
     executor.add_node(node)
     executor.add_node(client)
+    validate = client.create_client(ValidateExperiment, "validate_experiment")
+    action = ActionClient(client, RunExperiment, "run_experiment")
     try:
-        validate = client.create_client(ValidateExperiment, "validate_experiment")
-        action = ActionClient(client, RunExperiment, "run_experiment")
         assert spin_until(
             executor,
             lambda: (
@@ -65,6 +66,7 @@ def test_node_rejects_a_bad_goal_and_names_the_field(ros_context) -> None:
         assert infos[-1]["event"] == "rejected" and infos[-1]["field"] == "step_hz"
     finally:
         executor.shutdown()
+        action.destroy()  # (a waitable: destroy_node leaves it, and the node with it, on the domain)
         node.destroy_node()
         client.destroy_node()
 
@@ -171,3 +173,33 @@ def test_attaches_to_a_running_rig(tmp_path) -> None:
             p.send_signal(signal.SIGINT)
         assert [p.wait(timeout=10) for p in procs] == [0, 0]
     assert os.path.isdir(bag)
+
+
+#: The nodes a session makes (an in-process rig's too).
+SESSION_NODES = {"maglev_experiment", "maglev_experiment_client", "maglev_recorder", "maglev_plant",
+                 "maglev_controller"}
+
+
+def test_a_session_leaves_nothing_on_the_domain(ros_context, tmp_path) -> None:
+    # An action server or client is a waitable, which Node.destroy_node leaves to the garbage collector;
+    # while it lives it keeps its node's handle and the session's whole participant on the domain (three
+    # sessions left three experiment nodes with live run_experiment servers until a gc.collect(), and
+    # a later client saw all of them). With the collector off, only destroying them passes this.
+    probe = rclpy.create_node("leftover_probe", context=ros_context)
+    executor = make_executor(ros_context)
+    executor.add_node(probe)
+
+    def session_nodes() -> set[str]:
+        return {name for name, _ in probe.get_node_names_and_namespaces()} & SESSION_NODES
+
+    seen: list[set[str]] = []
+    gc.disable()
+    try:
+        result = run_experiment("harmonic", {"freq_hz": 12.0, "n_periods": 6}, tmp_path / "bag", options(),
+                                on_feedback=lambda _: seen.append(session_nodes()))
+        assert result.success, result.message
+        assert any("maglev_experiment" in names for names in seen), seen  # the probe saw the session
+        assert spin_until(executor, lambda: not session_nodes(), timeout_s=10.0), session_nodes()
+    finally:
+        gc.enable()
+        close_graph(executor, [probe])

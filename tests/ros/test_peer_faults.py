@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 
+import pytest
 import rclpy
 from maglev_interfaces.action import RunExperiment
 from maglev_interfaces.msg import PlantEvent
@@ -47,12 +48,18 @@ def test_controller_killed_plant_without_duration_waits_idle(procs, probe) -> No
     assert probe.wait_for(lambda: len(probe.gaps) >= n + 100), "lock-step resumed"
 
 
-def _goal_client(ros_context, executor) -> ActionClient:
+@pytest.fixture
+def goal_client(ros_context, probe):
     """An action client made before the experiment node starts, so the node learns of it in its
-    first discovery rather than while the goal is in flight."""
+    first discovery rather than while the goal is in flight; destroyed after the test (an action
+    client is a waitable, which ``destroy_node`` leaves, and with it the node, on the domain)."""
     node = rclpy.create_node("test_action_client", context=ros_context)
-    executor.add_node(node)
-    return ActionClient(node, RunExperiment, "run_experiment")
+    probe.executor.add_node(node)
+    client = ActionClient(node, RunExperiment, "run_experiment")
+    yield client
+    probe.executor.remove_node(node)
+    client.destroy()
+    node.destroy_node()
 
 
 #: One goal request waits this long for its response before it is sent again (s).
@@ -85,8 +92,8 @@ def _send_goal(client: ActionClient, executor, params: dict, procs=None, experim
     return goal.result()
 
 
-def test_plant_killed_mid_experiment_aborts_the_goal(procs, probe, ros_context) -> None:
-    client = _goal_client(ros_context, probe.executor)
+def test_plant_killed_mid_experiment_aborts_the_goal(procs, probe, goal_client) -> None:
+    client = goal_client
     experiment = procs.start("experiment", PEER_TIMEOUT, args=INFO_LOG)
     procs.start("controller", *RIG)
     plant = procs.start("plant", *RIG)
@@ -102,8 +109,8 @@ def test_plant_killed_mid_experiment_aborts_the_goal(procs, probe, ros_context) 
     assert experiment.poll() is None
 
 
-def test_experiment_node_killed_plant_times_out_waiting_for_force(procs, probe, ros_context) -> None:
-    client = _goal_client(ros_context, probe.executor)
+def test_experiment_node_killed_plant_times_out_waiting_for_force(procs, probe, goal_client) -> None:
+    client = goal_client
     experiment = procs.start("experiment", args=INFO_LOG)
     procs.start("controller", *RIG)
     # 3 s: a generous bound for a force a process away on a loaded machine (the plant counts the

@@ -6,8 +6,9 @@ import rclpy
 from rclpy.parameter import Parameter
 
 from maglev_control.controller_node import ControllerNode
-from maglev_plant.plant_node import PlantNode, sample_stamp_ns
+from maglev_plant.plant_node import PlantNode
 from maglev_plant.ros_spin import close_graph, make_executor, spin_until
+from maglev_plant.stamps import sample_stamp_ns
 from maglev_plant.steady_timer import steady_timer
 
 SIM_TIME = [Parameter("use_sim_time", value=True)]

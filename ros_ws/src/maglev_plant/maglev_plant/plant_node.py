@@ -37,13 +37,13 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from builtin_interfaces.msg import Time
 from maglev_interfaces.msg import CoilCommand, PlantEvent
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.task import Future
 
+from maglev_plant import process
 from maglev_plant.errors import MaglevPlantError, ParameterError
 from maglev_plant.finite import all_finite
 from maglev_plant.graph_contract import (
@@ -73,6 +73,7 @@ from maglev_plant.rig_claim_ros import ClaimWatcher
 from maglev_plant.rig_options import RIG_PARAMETERS, apply_rig_options, noise_of
 from maglev_plant.ros_spin import run_node_process
 from maglev_plant.simulator import PlantSimulator, Sample
+from maglev_plant.stamps import sample_stamp_ns, time_of_ns
 from maglev_plant.steady_timer import steady_timer
 from maglev_plant.wire import WireFormatError
 
@@ -91,6 +92,8 @@ FIXTURE_KINDS = (PlantEvent.FIXTURE_HELD, PlantEvent.FIXTURE_RELEASED)
 RESEND_PERIOD_S = 0.25
 #: At teardown, wait at most this long for subscribers to acknowledge the last events and samples, s.
 FLUSH_ON_EXIT_S = 0.3
+#: What a stop does after the exit flush, before the watchdog is disarmed (the report), s.
+EXIT_AFTER_FLUSH_S = 0.15
 #: /diagnostics is published this often, s (the ROS convention is about 1 Hz).
 DIAGNOSTICS_PERIOD_S = 1.0
 _NO_EVENT = PlantEventKind.NONE  # (an enum member looked up on its class costs a Python call)
@@ -98,17 +101,6 @@ _NO_EVENT = PlantEventKind.NONE  # (an enum member looked up on its class costs 
 #: A realtime plant's metronome starts on the first call of a timer this long after the node is
 #: made, i.e. once it spins (the schedule's sample 1 is due one period after that call), s.
 REALTIME_START_POLL_S = 1e-3
-
-
-def time_of_ns(stamp_ns: int) -> Time:
-    """builtin_interfaces/Time of an integer time in ns."""
-    sec, nanosec = divmod(stamp_ns, 1_000_000_000)
-    return Time(sec=sec, nanosec=nanosec)
-
-
-def sample_stamp_ns(index: int, rate_hz: float) -> int:
-    """Simulation time of sample ``index`` in integer ns (exact for rates dividing 1e9)."""
-    return round(index * 1e9 / rate_hz)
 
 
 @dataclass
@@ -456,7 +448,11 @@ class PlantNode(Node):
         """Let subscribers take what was just published (the event of a fault that ends the run,
         the last samples) before the writers go: bounded, a dead reader never acknowledges."""
         self.stop_sampling()
-        deadline = time.monotonic() + FLUSH_ON_EXIT_S
+        # Within the stop's grace, with room for the rest of it: on a starved machine the stop had
+        # spent 0.9 s before this flush, which then overran the watchdog (exit status 1).
+        stop = process.current()
+        grace_s = math.inf if stop is None else stop.grace_left_s() - EXIT_AFTER_FLUSH_S
+        deadline = time.monotonic() + min(FLUSH_ON_EXIT_S, grace_s)
         for pub in (getattr(self, "pub_event", None), getattr(self, "pub_gap", None)):  # (a failed __init__)
             left = deadline - time.monotonic()
             if pub is not None and left > 0:

@@ -78,6 +78,7 @@ class StopRequest:
         self.signum: int | None = None
         self.requested_at_s: float | None = None
         self._watchdog_armed = False
+        self._watchdog_at_s = float("inf")
         self._watchdog_lock = threading.Lock()
         self._listeners: list[Callable[[], None]] = []
         self.flag_only_depth = 0
@@ -87,6 +88,11 @@ class StopRequest:
     def requested(self) -> bool:
         """A stop signal arrived."""
         return self.signum is not None
+
+    def grace_left_s(self) -> float:
+        """Seconds until the watchdog ends the process (inf while it is not armed): what a stop's
+        courtesy waits (a flush to subscribers) may take without turning a clean stop into status 1."""
+        return self._watchdog_at_s - time.monotonic()
 
     def on_stop(self, callback: Callable[[], None]) -> None:
         """Call ``callback`` (from the signal handler: keep it tiny, e.g. wake an executor)."""
@@ -116,6 +122,7 @@ class StopRequest:
             if self._watchdog_armed:
                 return
             self._watchdog_armed = True
+            self._watchdog_at_s = time.monotonic() + self.grace_s
         # faulthandler's timer runs in a C thread: no GIL needed to dump and _exit.
         # (sys.__stderr__ is None without a stderr: faulthandler then takes sys.stderr; typeshed omits None)
         faulthandler.dump_traceback_later(self.grace_s, exit=True, file=sys.__stderr__)  # type: ignore[arg-type]

@@ -15,6 +15,7 @@ from rclpy.node import Node
 
 from maglev_plant.graph_contract import RIG_CLAIM, publisher, subscription
 from maglev_plant.rig_claim import CLAIM_PERIOD_S, Claim, ClaimBook, keeps_rig
+from maglev_plant.stamps import time_of_ns
 from maglev_plant.steady_timer import steady_timer
 
 ConflictFn = Callable[[Claim, Claim], None]  # (keeper, intruder)
@@ -22,7 +23,7 @@ ConflictFn = Callable[[Claim, Claim], None]  # (keeper, intruder)
 
 def claim_msg(claim: Claim, stamp_ns: int) -> RigClaim:
     msg = RigClaim()
-    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+    msg.header.stamp = time_of_ns(stamp_ns)
     msg.rig_id, msg.started_ns, msg.node, msg.pid = claim.rig_id, claim.started_ns, claim.node, claim.pid
     msg.model, msg.mode, msg.rate_hz, msg.lease_s = claim.model, claim.mode, claim.rate_hz, claim.lease_s
     return msg

@@ -403,6 +403,9 @@ class ExperimentNode(Node):
         topic = getattr(self, "_command_topic", None)  # (None: the constructor failed before it listened)
         if topic is not None:
             local_delivery(self.context).unlisten(topic, self._note_command)
+        goals = getattr(self, "goals", None)
+        if goals is not None:
+            goals.destroy()
         super().destroy_node()
 
 

@@ -44,6 +44,12 @@ class GoalServer:
         )
         self.service = node.create_service(ValidateExperiment, "validate_experiment", self._on_validate)
 
+    def destroy(self) -> None:
+        """Destroy the action server (``Node.destroy_node`` does not: an action server is a waitable,
+        and one left to the garbage collector keeps the node's handle, its participant and the
+        server's endpoints on the domain, answering nothing)."""
+        self.server.destroy()
+
     def _on_cancel(self, goal_handle: Any) -> CancelResponse:
         self.node.request_cancel(goal_handle)
         return CancelResponse.ACCEPT

@@ -47,9 +47,6 @@ QUIET_LOGGERS = (
     "maglev_recorder",
     "maglev_experiment_client",
 )
-#: How long an action client may wait for its server before it is made again, s (it is ready in
-#: well under a second here).
-RENEW_ACTION_CLIENT_S = 5.0
 QUIET_S = 0.15  # the recorder is drained when nothing arrived for this long (the plant re-sends after 0.25 s)
 
 
@@ -241,26 +238,11 @@ def _stopping() -> bool:
     return stop is not None and stop.requested
 
 
-def _ready_action_client(node: rclpy.node.Node, executor: Any, recorder: RecorderNode,
-                         timeout_s: float) -> ActionClient[Any, Any, Any] | None:
-    """The experiment's action client once its server is ready and the recorder's topics have
-    publishers; None if not within ``timeout_s`` (or a signal came). A client whose server is not
-    ready after :data:`RENEW_ACTION_CLIENT_S` is made again: in one of five clean-clone CI runs
-    here (2026-12-24) a client never saw the server of the same process within 30 s, a DDS
-    matching race like the one ``ViewNode`` renews its silent subscriptions for."""
-    deadline = time.monotonic() + timeout_s
-    action: ActionClient[Any, Any, Any] = ActionClient(node, RunExperiment, "run_experiment")
-    while True:
-        def ready(action: ActionClient[Any, Any, Any] = action) -> bool:
-            return bool(recorder.matched() and action.server_is_ready())
-
-        if spin_until(executor, ready, timeout_s=max(0.0, min(deadline - time.monotonic(), RENEW_ACTION_CLIENT_S))):
-            return action
-        if time.monotonic() >= deadline or _stopping():
-            return None
-        if not action.server_is_ready():
-            action.destroy()
-            action = ActionClient(node, RunExperiment, "run_experiment")
+def _graph_ready(executor: Any, action: ActionClient[Any, Any, Any], recorder: RecorderNode,
+                 timeout_s: float) -> bool:
+    """Spin until ``action``'s server is ready and the recorder's topics have publishers; False if
+    not within ``timeout_s`` (or a signal came)."""
+    return spin_until(executor, lambda: bool(recorder.matched() and action.server_is_ready()), timeout_s=timeout_s)
 
 
 def _action_server_seen(node: rclpy.node.Node, action: str = "run_experiment") -> str:
@@ -294,6 +276,7 @@ def _run_session(goals: Sequence[Goal], bag_dir: Path | str, opts: SessionOption
     nodes: list[rclpy.node.Node] = []
     executor = make_executor(context)
     started = time.perf_counter()
+    action: ActionClient[Any, Any, Any] | None = None
     try:
         client_node = rclpy.create_node("maglev_experiment_client", context=context)
         nodes.append(client_node)
@@ -321,8 +304,8 @@ def _run_session(goals: Sequence[Goal], bag_dir: Path | str, opts: SessionOption
         for node in (recorder, *rig, experiment, *extra):
             nodes.append(node)
             executor.add_node(node)
-        action = _ready_action_client(client_node, executor, recorder, opts.start_timeout_s)
-        if action is None:
+        action = ActionClient(client_node, RunExperiment, "run_experiment")
+        if not _graph_ready(executor, action, recorder, opts.start_timeout_s):
             if _stopping():
                 raise ExperimentError("stopped by a signal while the graph came up")
             missing = [t for t in recorder.subscriptions_by_topic if not recorder.matched([t])]
@@ -340,6 +323,8 @@ def _run_session(goals: Sequence[Goal], bag_dir: Path | str, opts: SessionOption
         report = report_dict(recorder.close())
         return SessionResult(outcomes, recorder.path, report, attached, time.perf_counter() - started)
     finally:
+        if action is not None:  # (a waitable: destroy_node leaves it, and with it the participant, to the GC)
+            action.destroy()
         close_graph(executor, list(reversed(nodes)))
         context.try_shutdown()
 
