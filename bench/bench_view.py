@@ -19,6 +19,11 @@ from one bench to the next, while neighbouring blocks share the machine's state.
 - no view, no client: the blocks' schedule laid on an unwatched run, the method's null (= 1 within
   its interval, or the method is biased).
 
+**An idle view within one run**: the view node (in the graph's process, no client) leaves the
+graph's executor for ``--block`` s and comes back, and so on; present blocks against their absent
+neighbours, as above. What it measures is what the view does while the executor has it (its
+flush, discovery and demand timers); its start is not in it.
+
 **Pairs of runs** (``--runs``, what cannot come and go within a run): an unwatched run next to one
 with an idle view (in the graph's process; ``maglev view`` beside), or a bare rclpy subscriber of
 the layout's topics beside (no Foxglove: what any DDS reader costs); which of the two goes first
@@ -472,6 +477,13 @@ def main(argv: list[str] | None = None) -> list[Figure]:
         stop(traffic)
     toggled_figure("no view, no client: the blocks laid on an unwatched run (the method's null)",
                    "= 1 within its interval")
+    rate, ratios = presence_toggled(args.toggled_seconds, args.block, speed)
+    value, low, high = median_interval(ratios)
+    figures.append(Figure(
+        "bench_view", "maglev up --view, no client: the view in and out of the graph's executor", value,
+        "x without", "blocks of the same run without it (= 1)", 1.0, goal=">= 0.95",
+        note=f"median of {len(ratios)} present blocks' ratios, 95 % interval {low:.3f}-{high:.3f}; the run: "
+             f"{rate:,.0f} samples/s; its start (server process, first discovery) is in the pairs below"))
 
     idle_in, idle_beside, bare = Way(), Way(), Way()
     for _ in range(args.runs):
