@@ -175,9 +175,15 @@ def test_attaches_to_a_running_rig(tmp_path) -> None:
     assert os.path.isdir(bag)
 
 
-#: The nodes a session makes (an in-process rig's too).
-SESSION_NODES = {"maglev_experiment", "maglev_experiment_client", "maglev_recorder", "maglev_plant",
-                 "maglev_controller"}
+#: The DDS topic of run_experiment's goal requests: a server reads it, a client writes it.
+SEND_GOAL = "rq/run_experiment/_action/send_goalRequest"
+
+
+def _goal_participants(probe: rclpy.node.Node) -> set[bytes]:
+    """The GUID prefixes of every participant with a run_experiment server or client on the graph."""
+    infos = [*probe.get_publishers_info_by_topic(SEND_GOAL, no_mangle=True),
+             *probe.get_subscriptions_info_by_topic(SEND_GOAL, no_mangle=True)]
+    return {bytes(info.endpoint_gid[:12]) for info in infos}
 
 
 def test_a_session_leaves_nothing_on_the_domain(ros_context, tmp_path) -> None:
@@ -188,18 +194,17 @@ def test_a_session_leaves_nothing_on_the_domain(ros_context, tmp_path) -> None:
     probe = rclpy.create_node("leftover_probe", context=ros_context)
     executor = make_executor(ros_context)
     executor.add_node(probe)
-
-    def session_nodes() -> set[str]:
-        return {name for name, _ in probe.get_node_names_and_namespaces()} & SESSION_NODES
-
-    seen: list[set[str]] = []
+    before = _goal_participants(probe)  # (a peer of an earlier test may still be on the graph)
+    seen: set[bytes] = set()
     gc.disable()
     try:
         result = run_experiment("harmonic", {"freq_hz": 12.0, "n_periods": 6}, tmp_path / "bag", options(),
-                                on_feedback=lambda _: seen.append(session_nodes()))
+                                on_feedback=lambda _: seen.update(_goal_participants(probe)))
         assert result.success, result.message
-        assert any("maglev_experiment" in names for names in seen), seen  # the probe saw the session
-        assert spin_until(executor, lambda: not session_nodes(), timeout_s=10.0), session_nodes()
+        session = seen - before
+        assert session, "the probe never saw the session's server and client"
+        assert spin_until(executor, lambda: not _goal_participants(probe) & session, timeout_s=10.0), \
+            [i.node_name for i in probe.get_subscriptions_info_by_topic(SEND_GOAL, no_mangle=True)]
     finally:
         gc.enable()
         close_graph(executor, [probe])
