@@ -211,7 +211,7 @@ def test_a_view_in_a_graph_goes_with_the_graph(server_process: bool) -> None:
         return views[-1:]
 
     for _ in range(2):
-        run = run_graph(GraphOptions(duration_s=0.2), extra_nodes=view, wait_for_force=False)
+        run = run_graph(GraphOptions(duration_s=0.2), extra_nodes=view)  # (a view forces nothing: no wait)
         assert run.samples >= 200 and not run.faulted
     assert not [t for t in threading.enumerate() if t.name.startswith("foxglove-")]
     if server_process:

@@ -24,7 +24,7 @@ from std_msgs.msg import Empty
 from maglev_control.controller_node import ControllerNode
 from maglev_plant import process
 from maglev_plant.errors import ParameterError
-from maglev_plant.graph_contract import GAP
+from maglev_plant.graph_contract import FORCE, GAP
 from maglev_plant.local_delivery import local_delivery
 from maglev_plant.plant_node import PlantNode
 from maglev_plant.ros_spin import close_graph, frozen_heap, make_executor, spin_until
@@ -210,6 +210,10 @@ def build_rig(options: GraphOptions, context: Context, *, wait_for_force: bool,
     return plant, controller
 
 
+def _publishes_force(nodes: Sequence[rclpy.node.Node]) -> bool:
+    return any(pub.topic_name == node.resolve_topic_name(FORCE.name) for node in nodes for pub in node.publishers)
+
+
 def run_graph(
     options: GraphOptions,
     *,
@@ -222,15 +226,13 @@ def run_graph(
     """Run plant + controller in lock-step (or real time) for ``options.duration_s`` of plant time.
 
     ``extra_nodes(context)``: more nodes of the run (a forcing node, a view); ``wait_for_force``:
-    the plant waits for a force publisher before its first sample (default: when there are extra
-    nodes, which have been forcing nodes; a view publishes no force).
+    the plant waits for each sample's force (default: when one of the extra nodes publishes
+    ``force``; a view or a recorder does not, and a graph of those alone would wait for ever).
 
     A SIGINT / SIGTERM (with :mod:`maglev_plant.process` installed) ends the run early and cleanly:
     the result then has ``stopped`` set and holds what ran.
     """
     with process.flag_only() as stop:
-        if wait_for_force is None:
-            wait_for_force = extra_nodes is not None
         run = _run_graph(options, switches, extra_nodes, domain_id, on_progress, wait_for_force)
         if stop is not None and stop.requested:
             run.stopped = True
@@ -243,17 +245,19 @@ def _run_graph(
     extra_nodes: Callable[[Context], Sequence[rclpy.node.Node]] | None,
     domain_id: int | None,
     on_progress: Callable[[float, float], None] | None,
-    wait_for_force: bool,
+    wait_for_force: bool | None,
 ) -> GraphRun:
     context = Context()
     rclpy.init(context=context, domain_id=domain_id)
     try:
-        plant, controller = build_rig(options, context, wait_for_force=wait_for_force)
+        plant, controller = build_rig(options, context, wait_for_force=wait_for_force is not False)
         nodes: list[rclpy.node.Node] = [plant, controller]
         trace = _GapTrace(controller) if options.record_gaps else None
         drain = _Drain(controller)
         if extra_nodes is not None:
             nodes.extend(extra_nodes(context))
+        if wait_for_force is None and not _publishes_force(nodes[2:]):  # (before the first sample is taken)
+            plant.set_parameters([Parameter("wait_for_force", value=False)])
         executor = make_executor(context)
         for node in nodes:
             executor.add_node(node)
