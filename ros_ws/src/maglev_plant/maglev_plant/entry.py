@@ -28,7 +28,7 @@ def _run(module: str, label: str) -> NoReturn:
 
 
 def plant() -> NoReturn:
-    _run("maglev_plant.plant_node", "maglev_plant")
+    _run("maglev_plant.plant_main", "maglev_plant")
 
 
 def controller() -> NoReturn:

@@ -174,6 +174,7 @@ def subscription(node: Node, topic: Topic, callback: Callable[[Any], None], qos:
     ``raw``: the callback gets the serialized CDR bytes (decode with ``topic.wire``)."""
     return node.create_subscription(topic.msg_type, topic.name, callback, qos or topic.qos, raw=raw)
 
+
 def matching(node: Node, *endpoints: Any) -> str:
     """What DDS matched of ``endpoints`` (publishers and subscriptions of ``node``) against what the
     ROS graph knows of their peers, e.g. ``"gap: 1 subscriber (1 matched); coil_command: 0 publishers

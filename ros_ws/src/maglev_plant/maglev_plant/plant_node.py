@@ -28,9 +28,7 @@ engaged the body's stop events are FIXTURE_HELD and FIXTURE_RELEASED, neither a 
 
 from __future__ import annotations
 
-import json
 import math
-import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -71,7 +69,6 @@ from maglev_plant.realtime import RealtimeSchedule
 from maglev_plant.rig_claim import Claim
 from maglev_plant.rig_claim_ros import ClaimWatcher
 from maglev_plant.rig_options import RIG_PARAMETERS, apply_rig_options, noise_of
-from maglev_plant.ros_spin import run_node_process
 from maglev_plant.simulator import PlantSimulator, Sample
 from maglev_plant.stamps import sample_stamp_ns, time_of_ns
 from maglev_plant.steady_timer import steady_timer
@@ -474,38 +471,3 @@ class PlantNode(Node):
             behind=schedule is not None and schedule.behind,
             peer_silent=self._peer_silent, second_plant=self.claims.conflict, faulted=self.faulted)
         self.pub_diagnostics.publish(diagnostic_array(health, self.get_clock().now().to_msg()))
-
-
-def main(args: list[str] | None = None) -> None:
-    """Entry point of ``ros2 run maglev_plant plant``.
-
-    Exit status: 0 at the end of a ``duration_s`` run or after SIGINT / SIGTERM, 3 after a fault
-    that stopped the plant (a peer timeout with ``duration_s``, a second plant), 2 for bad input.
-    It prints one JSON line on stdout when it ends: the samples it advanced, and a realtime plant's
-    accounting under ``"realtime"``.
-    """
-    nodes: list[PlantNode] = []
-
-    def build() -> list[PlantNode]:
-        nodes.append(PlantNode())
-        return nodes
-
-    def finished() -> bool:  # a run with duration_s > 0 (or a refused plant) ends the process
-        node = nodes[0]
-        return node.finished and (node.duration_s > 0.0 or node.exit_status != 0)
-
-    def report() -> None:
-        if not nodes:
-            return
-        node = nodes[0]
-        summary: dict[str, object] = {"samples": node.sim.index, "faulted": node.faulted}
-        if node.mode == "realtime":
-            summary["realtime"] = node.realtime_report()
-        sys.stdout.write(json.dumps(summary) + "\n")
-
-    run_node_process("maglev_plant", build, args=args, done=finished,
-                     exit_code=lambda: nodes[0].exit_status if nodes else 0, after=report)
-
-
-if __name__ == "__main__":
-    main()
